@@ -57,7 +57,10 @@ enum Cmd {
     Design { scenario: Option<PathBuf> },
     /// Locate and name what a model leaves out of a recording, add it, and prove the fit
     /// improves on held-out data (docs/diagnosis.md).
-    Diagnose(DiagnoseArgs),
+    Diagnose(diagnose_cli::DiagnoseArgs),
+    /// Write a closed-loop flume recording with one hidden effect (or none) and a few per cent
+    /// of parameter drift, seeded, for testing the diagnosis (docs/diagnosis.md).
+    Conceal(diagnose_cli::ConcealArgs),
     /// Run the scenario's [sweep] (plant variations and seeds) in parallel, gate on quantiles;
     /// exit 1 when a gate fails. With --partition K/N, run only that share (write its part).
     Sweep {
@@ -93,32 +96,6 @@ enum Cmd {
         #[arg(long, default_value_t = 0)]
         tolerance_steps: i64,
     },
-}
-
-#[derive(clap::Args, Clone, Debug)]
-struct DiagnoseArgs {
-    /// Model file (models/padova-flume.toml, models/cascaded-tanks.toml, models/emps-force.toml).
-    #[arg(long)]
-    model: PathBuf,
-    /// Recording, CSV with a header row.
-    #[arg(long)]
-    recording: PathBuf,
-    /// Column mapping `port=column[unit],...` (`t`, `u` and the model's measured ports).
-    #[arg(long)]
-    columns: String,
-    /// Mapping of a separately recorded held-out experiment in the same file.
-    #[arg(long)]
-    holdout_columns: Option<String>,
-    /// Held-out share of the record when there is no held-out mapping.
-    #[arg(long, default_value_t = 0.3)]
-    holdout_fraction: f64,
-    /// Sample time when the mapping has no `t`.
-    #[arg(long)]
-    sample_time_s: Option<f64>,
-    /// Output folder for report.json, the improved model and the plots (default: a fresh
-    /// folder under reports/runs/).
-    #[arg(long)]
-    out: Option<PathBuf>,
 }
 
 /// Writes report.html, its figures and the MCAP recordings beside summary.json.
@@ -407,43 +384,6 @@ fn sweep_merge(scenario: &Path, parts: &[PathBuf], out: Option<PathBuf>) -> Exit
     }
 }
 
-fn diagnose(a: &DiagnoseArgs) -> ExitCode {
-    let mut req = diagnosis::Request::new(a.model.clone(), a.recording.clone(), &a.columns);
-    req.holdout_columns = a.holdout_columns.clone();
-    req.holdout_fraction = a.holdout_fraction;
-    req.sample_time_s = a.sample_time_s;
-    let report = match diagnosis::diagnose(&req) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    print!("{}", report.terminal_summary());
-    let stem = a
-        .model
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("model");
-    let dir = out_dir(a.out.clone(), &format!("diagnose-{stem}"));
-    if let Err(e) = std::fs::create_dir_all(&dir) {
-        eprintln!("error: {}: {e}", dir.display());
-        return ExitCode::from(3);
-    }
-    match diagnosis::write_outputs(&report, &dir) {
-        Ok(paths) => {
-            for p in paths {
-                println!("  wrote {}", p.display());
-            }
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(3)
-        }
-    }
-}
-
 fn fid(f: Option<FidelityArg>) -> Option<FidelitySpec> {
     f.map(|f| match f {
         FidelityArg::Reduced => FidelitySpec::Reduced,
@@ -614,7 +554,8 @@ fn main() -> ExitCode {
                 ExitCode::from(1)
             }
         }
-        Cmd::Diagnose(a) => diagnose(&a),
+        Cmd::Diagnose(a) => diagnose_cli::diagnose(&a),
+        Cmd::Conceal(a) => diagnose_cli::conceal(&a),
         Cmd::Sweep {
             scenario,
             partition,
@@ -779,6 +720,7 @@ struct LatencyArgs {
     prefix: String,
 }
 
+mod diagnose_cli;
 mod hil_cli;
 
 fn design_report(sc: &Scenario) -> Result<String, BenchError> {

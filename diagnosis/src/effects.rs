@@ -43,6 +43,11 @@ pub enum EffectKind {
     ForceOffset,
     /// Direction-dependent (asymmetric) friction.
     AsymmetricFriction,
+    /// The output is sampled later in the hold interval than the model assumes (acquisition
+    /// timing: the ADC reads after the DAC updates).
+    SampleTiming,
+    /// A standing-wave (seiche) mode of a basin.
+    SeicheMode,
 }
 
 /// An effect at a named place in a model, with its parameters at their null value.
@@ -102,6 +107,8 @@ impl Effect {
             EffectKind::CoulombFriction => "Coulomb friction",
             EffectKind::ForceOffset => "force offset",
             EffectKind::AsymmetricFriction => "asymmetric friction",
+            EffectKind::SampleTiming => "sampling instant offset",
+            EffectKind::SeicheMode => "basin seiche mode",
         }
     }
     /// Port class.
@@ -151,6 +158,25 @@ pub fn dead_zone(x: &mut [f64], d: f64) {
     }
 }
 
+/// Missed steps above a rate: each increment of `x` larger than `max_step` in magnitude moves
+/// the output by `max_step` only, and the excess is lost for good (a stepper that slips when
+/// driven faster than its pull-out rate keeps counting the steps it did not make). `max_step`
+/// is the rate threshold times the sample time. Null: `max_step` above every increment.
+/// Unit: that of `x`.
+pub fn missed_steps(x: &mut [f64], max_step: f64) {
+    if x.is_empty() || max_step.is_nan() || max_step <= 0.0 {
+        return;
+    }
+    let mut prev_in = x[0];
+    let mut out = x[0];
+    for v in x.iter_mut() {
+        let d = *v - prev_in;
+        prev_in = *v;
+        out += d.clamp(-max_step, max_step);
+        *v = out;
+    }
+}
+
 /// Transport delay by `delay_s` on a uniformly sampled sequence (sample time `dt_s`), with linear
 /// interpolation between samples and the first sample held before the start. Null `delay = 0`.
 pub fn delay(x: &mut [f64], delay_s: f64, dt_s: f64) {
@@ -192,6 +218,19 @@ pub fn lag(y: &mut [f64], tau_s: f64, dt_s: f64) {
     }
 }
 
+/// Sampling instant offset: a reading taken a fraction `f` (0..1) of the sample interval after
+/// the instant the model samples, `y_m[k] = (1 - f) y[k] + f y[k + 1]` with `y` the model's
+/// output at the sample instants (linear interpolation; the last sample is kept). Null `f = 0`.
+/// Valid when the output changes little within one sample interval. Unit: fraction of a sample.
+pub fn sample_later(y: &mut [f64], f: f64) {
+    if f <= 0.0 {
+        return;
+    }
+    for k in 0..y.len().saturating_sub(1) {
+        y[k] = (1.0 - f) * y[k] + f * y[k + 1];
+    }
+}
+
 /// Sensor saturation: `y_m = min(y, y_max)`. Null: `y_max` at its upper bound (above every
 /// reading).
 pub fn saturate(y: &mut [f64], y_max: f64) {
@@ -209,6 +248,13 @@ mod tests {
         let mut x = vec![0.0, 1.0, 2.0, 1.5, 1.0, 0.0];
         backlash(&mut x, 1.0);
         assert_eq!(x, vec![0.0, 0.5, 1.5, 1.5, 1.5, 0.5]);
+    }
+
+    #[test]
+    fn missed_steps_lose_the_motion_above_the_rate_for_good() {
+        let mut x = vec![0.0, 1.0, 3.0, 3.0, 2.0];
+        missed_steps(&mut x, 1.5);
+        assert_eq!(x, vec![0.0, 1.0, 2.5, 2.5, 1.5]);
     }
 
     #[test]

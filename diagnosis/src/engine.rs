@@ -2,18 +2,24 @@
 //! every effect of the library jointly with the nominal parameters, select by held-out error
 //! and AIC, and climb a greedy ladder while the held-out error improves by more than the noise.
 //!
-//! Selection rule for a rung (all on held-out samples unless said): with `d_k` the per-sample
+//! Selection rule for a rung (all on held-out samples unless said), fixed on the synthetic
+//! concealed-effect suite and then run unchanged on the real records: with `d_k` the per-sample
 //! decrease of the weighted squared error against the previous rung, the candidate must have
-//! `z = mean(d) / (sd(d) sqrt(tau_d / n)) > 1` (tau_d its integrated autocorrelation time),
-//! the same z of the cumulative model against the recalibrated baseline above 1.645 (one-sided
-//! 5 %), a relative decrease of the held-out mean squared error above `min_rel_gain`, and a lower
-//! training AIC `n ln(SSE/n) + 2k` (Akaike 1974). Among the passing candidates the rung takes
-//! the one with the largest significance per added parameter, `z / sqrt(k)`. Two passing candidates whose held-out errors
-//! differ by z < 2 are reported as ambiguous.
+//! `z = mean(d) / (sd(d) sqrt(tau_d / n)) > 1.645` (one-sided 5 %; tau_d the integrated
+//! autocorrelation time of `d`), the same z of the cumulative model against the recalibrated
+//! baseline above 1.645, a relative decrease of the held-out mean squared error above
+//! `min_rel_gain` (2 %), a lower training AIC `n ln(SSE/n) + 2k` (Akaike 1974), and a 95 %
+//! interval of its leading parameter that excludes the parameter's null value (an effect whose
+//! size the data cannot tell from zero is not named). Among the passing candidates the rung
+//! takes the one with the largest significance per added parameter, `z / sqrt(k)`. After each rung every earlier effect is
+//! re-checked (backward step of a stepwise search): refitted without it, the model must lose
+//! held-out accuracy at z > 1.645, or the effect is dropped from the ladder as explained by the
+//! later ones. Two passing candidates whose held-out errors differ by z < 2 are reported as
+//! ambiguous.
 
 use serde::Serialize;
 
-use crate::effects::Effect;
+use crate::effects::{self, Effect};
 use crate::error::SimError;
 use crate::lm::{self, LmOptions};
 use crate::localise::autocorr_time;
@@ -67,6 +73,9 @@ pub struct Rung {
     pub candidates: Vec<(String, f64, f64)>,
     /// Runner-up that the held-out data cannot tell apart from the winner, if any.
     pub ambiguous_with: Option<String>,
+    /// Earlier effects dropped on the backward re-check after this rung (explained by the
+    /// later ones): (effect, z of the loss of held-out accuracy without it).
+    pub dropped: Vec<(String, f64)>,
 }
 
 /// Settings.
@@ -77,7 +86,8 @@ pub struct EngineOptions {
     /// Minimum z of the cumulative model against the recalibrated baseline (1.645: one-sided
     /// 5 % level).
     pub min_z: f64,
-    /// Minimum z of a rung against the previous rung (1.0: the gain is not a 1-sigma fluke).
+    /// Minimum z of a rung against the previous rung (1.645: one-sided 5 %), and of the loss
+    /// without an earlier effect on the backward re-check.
     pub min_z_step: f64,
     /// Most rungs.
     pub max_rungs: usize,
@@ -92,8 +102,8 @@ impl Default for EngineOptions {
         Self {
             min_rel_gain: 0.02,
             min_z: 1.645,
-            min_z_step: 1.0,
-            max_rungs: 5,
+            min_z_step: 1.645,
+            max_rungs: 6,
             lm: LmOptions::default(),
             threads: 2,
         }
@@ -339,18 +349,54 @@ pub fn recalibrate(p: &Problem, opts: LmOptions) -> Result<FittedModel, SimError
     p.fit(&[], &base, &theta0, opts)
 }
 
-/// Climb the ladder from the recalibrated baseline.
+fn label(e: &Effect) -> String {
+    format!("{} at {}", e.name(), e.place)
+}
+
+/// Whether the 95 % interval of the leading parameter of `m`'s last effect excludes that
+/// parameter's null value (where the effect vanishes). A NaN interval (not identifiable) does not.
+pub fn null_excluded(m: &FittedModel) -> bool {
+    let Some(e) = m.effects.last() else {
+        return false;
+    };
+    let Some(lead) = e.params.first() else {
+        return false;
+    };
+    let Some(f) = m.params.get(m.params.len() - e.params.len()) else {
+        return false;
+    };
+    let [lo, hi] = f.ci95;
+    lo.is_finite() && hi.is_finite() && (lead.value < lo || lead.value > hi)
+}
+
+/// Fit `effects` warm-started from `from` (whose structure contains them plus possibly one
+/// more), returning the model and its held-out squared errors.
+fn refit(
+    p: &Problem,
+    base: &[Param],
+    effects: &[Effect],
+    theta0: Vec<f64>,
+    lm: LmOptions,
+) -> Option<(FittedModel, Vec<f64>)> {
+    let m = p.fit(effects, base, &theta0, lm).ok()?;
+    let r = p.residuals(effects, &m.theta).ok()?;
+    Some((m, r.heldout_w2))
+}
+
+/// Climb the ladder from the recalibrated baseline (selection rule: module docs).
 pub fn ladder(
     p: &Problem,
     baseline: &FittedModel,
     o: EngineOptions,
 ) -> Result<Vec<Rung>, SimError> {
     let base = p.rig.base_params();
+    let n_base = base.len();
     let library = p.rig.library();
     let mut current = baseline.clone();
-    let mut cur_res = p.residuals(&[], &baseline.theta)?;
-    let base_h2 = cur_res.heldout_w2.clone();
-    let mut rungs = Vec::new();
+    let mut cur_h2 = p.residuals(&[], &baseline.theta)?.heldout_w2;
+    let base_h2 = cur_h2.clone();
+    let mut rungs: Vec<Rung> = Vec::new();
+    let mut dropped_ever: Vec<String> = Vec::new();
     while rungs.len() < o.max_rungs {
         let todo: Vec<&Effect> = library
             .iter()
@@ -359,6 +405,7 @@ pub fn ladder(
                     .effects
                     .iter()
                     .all(|c| c.kind != e.kind || c.place != e.place)
+                    && !dropped_ever.contains(&label(e))
             })
             .collect();
         if todo.is_empty() {
@@ -369,26 +416,21 @@ pub fn ladder(
             effs.push((*eff).clone());
             let mut theta0 = current.theta.clone();
             theta0.extend(eff.params.iter().map(|q| q.value));
-            let m = p.fit(&effs, &base, &theta0, o.lm).ok()?;
-            let r = p.residuals(&effs, &m.theta).ok()?;
-            Some((m, r.heldout_w2))
+            refit(p, &base, &effs, theta0, o.lm)
         });
         let mut cands = Vec::new();
         let mut passing = Vec::new();
         for (eff, f) in todo.iter().zip(fits) {
             let Some((m, h2)) = f else { continue };
-            let z = paired_z(&cur_res.heldout_w2, &h2);
+            let z = paired_z(&cur_h2, &h2);
             let gain = 1.0 - m.heldout_wmse / current.heldout_wmse;
-            cands.push((
-                format!("{} at {}", eff.name(), eff.place),
-                m.heldout_wmse,
-                z,
-            ));
+            cands.push((label(eff), m.heldout_wmse, z));
             let z_base = paired_z(&base_h2, &h2);
             if z > o.min_z_step
                 && z_base > o.min_z
                 && gain > o.min_rel_gain
                 && m.aic < current.aic - 2.0
+                && null_excluded(&m)
             {
                 passing.push((m, h2, z, gain));
             }
@@ -405,26 +447,42 @@ pub fn ladder(
         passing.sort_by(|a, b| per_param(&b.0, b.2).total_cmp(&per_param(&a.0, a.2)));
         let ambiguous_with = passing.get(1).and_then(|second| {
             let zd = paired_z(&second.1, &passing[0].1);
-            (zd < 2.0).then(|| {
-                let e = second
-                    .0
-                    .effects
-                    .last()
-                    .map(|e| format!("{} at {}", e.name(), e.place));
-                e.unwrap_or_default()
-            })
+            (zd < 2.0).then(|| second.0.effects.last().map(label).unwrap_or_default())
         });
-        let (m, h2, z, gain) = passing.swap_remove(0);
-        let added = m
-            .effects
-            .last()
-            .map(|e| format!("{} at {}", e.name(), e.place))
-            .unwrap_or_default();
-        cur_res = Residuals {
-            train_w: Vec::new(),
-            heldout_w2: h2,
-            raw: Vec::new(),
-        };
+        let (mut m, mut h2, z, gain) = passing.swap_remove(0);
+        let added = m.effects.last().map(label).unwrap_or_default();
+        // backward re-check of the earlier effects, most recent first; restart after a drop
+        let mut dropped = Vec::new();
+        'recheck: loop {
+            let n = m.effects.len();
+            if n < 2 {
+                break;
+            }
+            let idx: Vec<usize> = (0..n - 1).rev().collect();
+            let without = par_map(&idx, o.threads, |&i| {
+                let off = effects::effect_offset(n_base, &m.effects, i);
+                let len = m.effects[i].params.len();
+                let mut effs = m.effects.clone();
+                effs.remove(i);
+                let mut th = m.theta.clone();
+                th.drain(off..off + len);
+                refit(p, &base, &effs, th, o.lm)
+            });
+            for (&i, w) in idx.iter().zip(without) {
+                let Some((wm, wh2)) = w else { continue };
+                let z_loss = paired_z(&wh2, &h2);
+                if z_loss < o.min_z_step && wm.aic < m.aic + 2.0 {
+                    let l = label(&m.effects[i]);
+                    dropped.push((l.clone(), z_loss));
+                    dropped_ever.push(l);
+                    m = wm;
+                    h2 = wh2;
+                    continue 'recheck;
+                }
+            }
+            break;
+        }
+        cur_h2 = h2;
         current = m.clone();
         rungs.push(Rung {
             added,
@@ -433,6 +491,7 @@ pub fn ladder(
             rel_gain: gain,
             candidates: cands,
             ambiguous_with,
+            dropped,
         });
     }
     Ok(rungs)

@@ -62,6 +62,14 @@ pub struct FlumeEffects {
     pub cd_gamma: f64,
     /// Inlet water inertia time constant [s].
     pub inlet_tau_s: f64,
+    /// Dead zone of the drive [mm]: the weir stays put until the screw is this far from where it
+    /// last stopped (0 = none).
+    pub dead_zone_mm: f64,
+    /// Crest speed above which the stepper loses steps [mm/s] (0 = none): the motion above the
+    /// rate is lost for good.
+    pub missed_above_mm_s: f64,
+    /// Seiche mode of the sea basin at the sea probe (kappa 0 = none).
+    pub seiche: Seiche,
 }
 
 /// Hydraulic state: sea level, lagoon level [m], inlet flow [m^3/s] (used with inertia).
@@ -75,6 +83,48 @@ pub struct FlumeState {
     pub inlet_m3_s: f64,
 }
 
+/// Weir discharge [m^3/s] at sea level `sea_m` over a crest at `crest_m` (eq. 4 of the paper
+/// with the head-dependent coefficient of [`FlumeEffects::cd_gamma`]).
+pub fn weir_q(c: &FlumeConsts, e: &FlumeEffects, sea_m: f64, crest_m: f64) -> f64 {
+    let head = sea_m - crest_m;
+    let cq = (c.discharge_coefficient * (1.0 + e.cd_gamma * (head - 0.035) / 0.035)).max(0.0);
+    weir_flow_m3_s(cq, c.weir_width_m, sea_m, crest_m)
+}
+
+/// A seiche mode of the sea basin seen by the sea probe: the surface displacement `z` [m] at the
+/// probe obeys `z'' + 2 zeta w z' + w^2 z = kappa dQw/dt` (w = 2 pi / period), a damped
+/// oscillator forced by changes of the weir discharge `Qw` [m^3/s] (the weir draws water at one
+/// end of the basin). Lumped single-mode model; the fundamental period of a closed rectangular
+/// basin is Merian's `T = 2 L / sqrt(g h)` (4.4 s across the 4.0 m sea basin at 0.335 m).
+/// Valid for small displacements (linear waves). `kappa` [1/m^2] null 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Seiche {
+    /// Forcing gain kappa [1/m^2] (0 = none).
+    pub kappa_per_m2: f64,
+    /// Period [s].
+    pub period_s: f64,
+    /// Damping ratio [-].
+    pub zeta: f64,
+    /// Displacement [m] and its rate [m/s].
+    pub z_m: f64,
+    /// dz/dt [m/s].
+    pub dz_m_s: f64,
+}
+
+impl Seiche {
+    /// Advance by `dt_s` with forcing `dq_dt` [m^3/s^2] (semi-implicit Euler; stable for
+    /// `dt_s` well below `period_s / (2 pi)`; callers sub-step to 10 ms).
+    pub fn step(&mut self, dq_dt: f64, dt_s: f64) {
+        if self.kappa_per_m2 == 0.0 || self.period_s <= 0.0 {
+            return;
+        }
+        let w = 2.0 * std::f64::consts::PI / self.period_s;
+        let acc = self.kappa_per_m2 * dq_dt - 2.0 * self.zeta * w * self.dz_m_s - w * w * self.z_m;
+        self.dz_m_s += acc * dt_s;
+        self.z_m += self.dz_m_s * dt_s;
+    }
+}
+
 fn deriv(c: &FlumeConsts, e: &FlumeEffects, s: &FlumeState, crest_m: f64) -> [f64; 3] {
     let qin = c.pump_flow_m3_s * (1.0 - e.pump_beta_per_m * (s.sea_m - 0.335));
     let qf_static = orifice_flow_m3_s(c.inlet_area_m2, s.sea_m - s.lagoon_m, c.laminar_head_m);
@@ -83,9 +133,7 @@ fn deriv(c: &FlumeConsts, e: &FlumeEffects, s: &FlumeState, crest_m: f64) -> [f6
     } else {
         qf_static
     };
-    let head = s.sea_m - crest_m;
-    let cq = (c.discharge_coefficient * (1.0 + e.cd_gamma * (head - 0.035) / 0.035)).max(0.0);
-    let qw = weir_flow_m3_s(cq, c.weir_width_m, s.sea_m, crest_m);
+    let qw = weir_q(c, e, s.sea_m, crest_m);
     let (hs, ws) = e.spill;
     let qs = if ws > 0.0 && s.sea_m > hs {
         0.42 * ws * (2.0 * G_M_S2).sqrt() * (s.sea_m - hs).powf(1.5)
@@ -250,6 +298,16 @@ impl Flume {
                 EffectKind::PumpCurve => e.pump_beta_per_m = th[o],
                 EffectKind::HeadDependentCd => e.cd_gamma = th[o],
                 EffectKind::InletInertia => e.inlet_tau_s = th[o],
+                EffectKind::DeadZone => e.dead_zone_mm = th[o],
+                EffectKind::MissedSteps => e.missed_above_mm_s = th[o],
+                EffectKind::SeicheMode => {
+                    e.seiche = Seiche {
+                        kappa_per_m2: th[o],
+                        period_s: th[o + 1],
+                        zeta: th[o + 2],
+                        ..Seiche::default()
+                    }
+                }
                 _ => {}
             }
         }
@@ -257,9 +315,15 @@ impl Flume {
     }
 }
 
-/// Apply the input-port effects to a crest trajectory sampled every `dt_s` (in place).
+/// Apply the input-port effects to a crest trajectory sampled every `dt_s` (in place), in the
+/// order of the drive train: delay (command), missed steps (motor), dead zone and backlash
+/// (screw to weir).
 pub fn crest_effects(crest_mm: &mut [f64], e: &FlumeEffects, dt_s: f64) {
     effects::delay(crest_mm, e.delay_s, dt_s);
+    if e.missed_above_mm_s > 0.0 {
+        effects::missed_steps(crest_mm, e.missed_above_mm_s * dt_s);
+    }
+    effects::dead_zone(crest_mm, e.dead_zone_mm);
     effects::backlash(crest_mm, e.backlash_mm);
 }
 
@@ -311,6 +375,25 @@ impl Rig for Flume {
             .iter()
             .flat_map(|e| e.y[0].iter().copied())
             .fold(f64::NEG_INFINITY, f64::max);
+        // crest speeds the replayed drive reaches (for the missed-steps threshold's starts)
+        let mut speeds: Vec<f64> = self
+            .crest_mm
+            .iter()
+            .zip(&self.exps)
+            .flat_map(|(c, e)| {
+                let dt = e.dt_s(0);
+                c.windows(2).map(move |w| (w[1] - w[0]).abs() / dt)
+            })
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .collect();
+        speeds.sort_by(|a, b| a.total_cmp(b));
+        let q = |f: f64| {
+            speeds
+                .get(((speeds.len() as f64 - 1.0) * f) as usize)
+                .copied()
+                .unwrap_or(1.0)
+        };
+        let vmax = q(1.0).max(1e-3);
         vec![
             Effect::new(
                 EffectKind::Backlash,
@@ -384,6 +467,37 @@ impl Rig for Flume {
                 vec![p("inlet_tau_s", "s", 0.0, 0.0, 30.0)],
             )
             .with_starts(vec![vec![2.0], vec![8.0]]),
+            Effect::new(
+                EffectKind::DeadZone,
+                "drive (screw to weir, from rest)",
+                "input",
+                vec![p("dead_zone_mm", "mm", 0.0, 0.0, 1.0)],
+            )
+            .with_starts(vec![vec![0.02], vec![0.1]]),
+            Effect::new(
+                EffectKind::MissedSteps,
+                "stepper (steps lost above a crest speed)",
+                "input",
+                // null: above every speed the drive reaches
+                vec![p("missed_above_mm_s", "mm/s", 2.0 * vmax, 1e-3, 2.0 * vmax)],
+            )
+            .with_starts(vec![vec![q(0.99)], vec![q(0.9)], vec![q(0.7)]]),
+            Effect::new(
+                EffectKind::SeicheMode,
+                "sea basin (seen by the sea probe, forced by the weir discharge)",
+                "state",
+                vec![
+                    p("seiche_kappa_per_m2", "1/m^2", 0.0, -100.0, 100.0),
+                    p("seiche_period_s", "s", 4.4, 0.5, 30.0),
+                    p("seiche_zeta", "-", 0.1, 0.005, 1.0),
+                ],
+            )
+            .with_starts(
+                [1.8, 4.4, 9.0]
+                    .iter()
+                    .flat_map(|&t| [vec![2.0, t, 0.1], vec![-2.0, t, 0.1]])
+                    .collect(),
+            ),
             Effect::new(
                 EffectKind::SensorOffset,
                 "weir potentiometer (weir_pot)",
@@ -465,6 +579,28 @@ impl Rig for Flume {
                             quantity: "flume level",
                             sample: k,
                         });
+                    }
+                }
+            }
+            if e.seiche.kappa_per_m2 != 0.0 {
+                for s in 0..ex.segment_starts.len() {
+                    let mut m = e.seiche;
+                    let r = ex.segment(s);
+                    let qw: Vec<f64> = r
+                        .clone()
+                        .map(|k| {
+                            weir_q(&c, &e, o[2][k] * 0.01, c.crest_at_zero_m + crest[k] * 1e-3)
+                        })
+                        .collect();
+                    let mut q_prev = qw[0];
+                    for (k, &q) in r.zip(&qw) {
+                        let h = ex.dt_s(k) / 10.0;
+                        let f = (q - q_prev) / ex.dt_s(k).max(1e-9);
+                        q_prev = q;
+                        for _ in 0..10 {
+                            m.step(f, h);
+                        }
+                        o[2][k] += m.z_m * 100.0;
                     }
                 }
             }

@@ -144,6 +144,9 @@ pub fn generate(model_text: &str, case: &Case) -> Result<Recording, DiagnoseErro
     let mut queue: std::collections::VecDeque<Steps> = std::iter::repeat_n(hold, delay_n).collect();
     // backlash on the crest: play of width b between the screw (drive travel) and the weir
     let mut weir_mm = crest0_mm;
+    let (mut prev_raw, mut motor_mm, mut dz_rest) = (crest0_mm, crest0_mm, crest0_mm);
+    let mut seiche = e.seiche;
+    let mut qw_prev = flume::weir_q(&c, &e, sea0, c.crest_at_zero_m + crest0_mm * 1e-3);
     let mut lag_cm = sea0 * 100.0;
     let lag_a = if e.probe_lag_s > 0.0 {
         (-h / e.probe_lag_s).exp()
@@ -164,7 +167,10 @@ pub fn generate(model_text: &str, case: &Case) -> Result<Recording, DiagnoseErro
         }
         let y = quantise(y, 0.005);
         let pot = quantise(weir_mm + 0.01 * noise.sample(&mut rng), 0.01);
-        let sea = quantise(st.sea_m * 100.0 + 0.01 * noise.sample(&mut rng), 0.005);
+        let sea = quantise(
+            (st.sea_m + seiche.z_m) * 100.0 + 0.01 * noise.sample(&mut rng),
+            0.005,
+        );
         let out = pi.update(y, r, Seconds(h));
         rec.t_s.push(t);
         rec.u_steps.push(out.u.0 as f64);
@@ -181,7 +187,16 @@ pub fn generate(model_text: &str, case: &Case) -> Result<Recording, DiagnoseErro
                     rep.health
                 )));
             }
-            let screw = ps.crest_travel_mm();
+            // drive train as in `flume::crest_effects`: missed steps, dead zone, backlash
+            let raw = ps.crest_travel_mm();
+            let d = raw - prev_raw;
+            prev_raw = raw;
+            let lim = e.missed_above_mm_s * 0.01;
+            motor_mm += if lim > 0.0 { d.clamp(-lim, lim) } else { d };
+            if (motor_mm - dz_rest).abs() > e.dead_zone_mm {
+                dz_rest = motor_mm;
+            }
+            let screw = dz_rest;
             let half = 0.5 * e.backlash_mm;
             let prev = weir_mm;
             if screw > weir_mm + half {
@@ -197,6 +212,9 @@ pub fn generate(model_text: &str, case: &Case) -> Result<Recording, DiagnoseErro
                 c.crest_at_zero_m + weir_mm * 1e-3,
                 0.01,
             );
+            let qw = flume::weir_q(&c, &e, st.sea_m, c.crest_at_zero_m + weir_mm * 1e-3);
+            seiche.step((qw - qw_prev) / 0.01, 0.01);
+            qw_prev = qw;
         }
         if !(st.sea_m.is_finite() && st.lagoon_m.is_finite()) {
             return Err(bad(format!("hydraulics non-finite at t = {t} s")));
@@ -205,7 +223,28 @@ pub fn generate(model_text: &str, case: &Case) -> Result<Recording, DiagnoseErro
     Ok(rec)
 }
 
-/// The suite: nine hidden effects at about the noise level and three without, each with its own
+/// How large a case's hidden effect is, in units of each channel's noise: the RMS of the
+/// difference between the case's recording and the same case (same seed, same drift) with
+/// nothing hidden, per channel (inlet probe, weir potentiometer, sea probe), divided by the
+/// channel's noise standard deviation (0.01 cm, 0.01 mm, 0.01 cm). Closed loop: the controller
+/// reacts to the effect, so this is the effect's footprint on what is recorded.
+pub fn signature_in_noise_units(model_text: &str, case: &Case) -> Result<[f64; 3], DiagnoseError> {
+    let with = generate(model_text, case)?;
+    let mut plain = case.clone();
+    plain.hidden = FlumeEffects::default();
+    let without = generate(model_text, &plain)?;
+    let rms = |a: &[f64], b: &[f64]| {
+        let n = a.len().min(b.len()).max(1) as f64;
+        (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / n).sqrt()
+    };
+    Ok([
+        rms(&with.probe_inlet_cm, &without.probe_inlet_cm) / 0.01,
+        rms(&with.weir_pot_mm, &without.weir_pot_mm) / 0.01,
+        rms(&with.probe_sea_cm, &without.probe_sea_cm) / 0.01,
+    ])
+}
+
+/// The suite: thirteen hidden effects at about the noise level and three without, each with its own
 /// parameter drift (a few per cent) and seed.
 pub fn suite(duration_s: f64) -> Vec<Case> {
     let none = FlumeEffects::default();
@@ -256,7 +295,7 @@ pub fn suite(duration_s: f64) -> Vec<Case> {
         mk(
             "sensor saturation",
             FlumeEffects {
-                probe_max_cm: 34.1,
+                probe_max_cm: 34.24,
                 ..none
             },
             [0.01, 0.03, 0.01],
@@ -274,7 +313,7 @@ pub fn suite(duration_s: f64) -> Vec<Case> {
         mk(
             "leakage",
             FlumeEffects {
-                leak_m2_per_s: 5e-3,
+                leak_m2_per_s: 1e-3,
                 ..none
             },
             [-0.02, 0.02, 0.02],
@@ -306,6 +345,38 @@ pub fn suite(duration_s: f64) -> Vec<Case> {
             },
             [0.02, 0.02, 0.01],
             20,
+        ),
+        mk(
+            "dead zone",
+            FlumeEffects {
+                dead_zone_mm: 0.04,
+                ..none
+            },
+            [-0.03, 0.01, 0.02],
+            24,
+        ),
+        mk(
+            "missed steps",
+            FlumeEffects {
+                missed_above_mm_s: 0.95,
+                ..none
+            },
+            [0.02, -0.02, -0.02],
+            25,
+        ),
+        mk(
+            "seiche",
+            FlumeEffects {
+                seiche: flume::Seiche {
+                    kappa_per_m2: 2.0,
+                    period_s: 4.4,
+                    zeta: 0.05,
+                    ..flume::Seiche::default()
+                },
+                ..none
+            },
+            [0.01, -0.02, 0.03],
+            26,
         ),
         mk("none", none, [0.03, -0.03, 0.02], 21),
         mk("none", none, [-0.02, 0.03, -0.03], 22),

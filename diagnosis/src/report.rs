@@ -81,7 +81,20 @@ fn describe(m: &FittedModel, n_base: usize) -> Vec<String> {
                 )
             })
             .collect();
-        out.push(format!("{} at {}: {}", e.name(), e.place, ps.join(", ")));
+        // admitted with an interval that excluded the null; later refits can widen it
+        let lead = &m.params[o];
+        let null = e.params.first().map(|q| q.value).unwrap_or(f64::NAN);
+        let note = if null >= lead.ci95[0] && null <= lead.ci95[1] {
+            " (after the later rungs its interval reaches the null value: size not identified)"
+        } else {
+            ""
+        };
+        out.push(format!(
+            "{} at {}: {}{note}",
+            e.name(),
+            e.place,
+            ps.join(", ")
+        ));
         o += e.params.len();
     }
     out
@@ -254,6 +267,12 @@ impl Report {
                 r.z_heldout,
                 100.0 * r.rel_gain
             );
+            for (d, z) in &r.dropped {
+                let _ = writeln!(
+                    s,
+                    "      - {d} dropped on re-check (z {z:.1} without it: explained by the later rungs)"
+                );
+            }
         }
         match &self.verdict {
             Verdict::Named { effects } => {

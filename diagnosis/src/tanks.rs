@@ -32,6 +32,10 @@ pub struct Tanks {
 
 const N_BASE: usize = 6;
 
+/// Reference head of the head-dependent discharge coefficient [V of level]: the middle of the
+/// sensor's 0-10 V range, so `k` keeps its Torricelli meaning at mid level.
+const X_REF_V: f64 = 5.0;
+
 impl Tanks {
     /// The family on recorded experiments (first = estimation, the rest held out; every
     /// experiment after the first starts with its lower level at the first reading and its
@@ -50,6 +54,7 @@ impl Tanks {
         let mut leak = 0.0;
         let mut lam1 = 0.0;
         let mut x2_max = f64::INFINITY;
+        let (mut beta1, mut beta2) = (0.0, 0.0);
         for (i, eff) in effects.iter().enumerate() {
             let o = effects::effect_offset(N_BASE, effects, i);
             match eff.kind {
@@ -60,6 +65,8 @@ impl Tanks {
                 EffectKind::Overflow => x2_max = th[o],
                 EffectKind::Leakage if eff.place.starts_with("upper") => lam1 = th[o],
                 EffectKind::Leakage => leak = th[o],
+                EffectKind::HeadDependentCd if eff.place.starts_with("upper") => beta1 = th[o],
+                EffectKind::HeadDependentCd => beta2 = th[o],
                 EffectKind::TransportDelay => effects::delay(&mut u, th[o], ex.dt_s(0)),
                 EffectKind::DeadZone => {
                     for v in u.iter_mut() {
@@ -73,11 +80,21 @@ impl Tanks {
                 _ => {}
             }
         }
+        // Torricelli outflow with a head-dependent discharge coefficient
+        // Cd(x) = Cd0 (x / X_REF)^beta: q = k sqrt(x) (x / X_REF)^beta (beta = 0: Torricelli).
+        let outflow = |k: f64, x: f64, beta: f64| {
+            let x = x.max(0.0);
+            if beta == 0.0 {
+                k * x.sqrt()
+            } else {
+                k * x.sqrt() * (x / X_REF_V).powf(beta)
+            }
+        };
         let f = |x1: f64, x2: f64, u: f64| {
-            let s1 = x1.max(0.0).sqrt();
+            let q1 = outflow(1.0, x1, beta1);
             (
-                -k1 * s1 - lam1 * x1 + k4 * u,
-                k2 * s1 + th[1] * lam1 * x1 - k3 * x2.max(0.0).sqrt() - leak * x2,
+                -k1 * q1 - lam1 * x1 + k4 * u,
+                k2 * q1 + th[1] * lam1 * x1 - outflow(k3, x2, beta2) - leak * x2,
             )
         };
         for s in 0..ex.segment_starts.len() {
@@ -118,6 +135,11 @@ impl Tanks {
                 EffectKind::SensorSaturation => effects::saturate(y, th[o]),
                 EffectKind::SensorOffset => y.iter_mut().for_each(|v| *v += th[o]),
                 EffectKind::SensorLag => effects::lag(y, th[o], ex.dt_s(0)),
+                EffectKind::SampleTiming => {
+                    for s in 0..ex.segment_starts.len() {
+                        effects::sample_later(&mut y[ex.segment(s)], th[o]);
+                    }
+                }
                 _ => {}
             }
         }
@@ -197,12 +219,31 @@ impl Rig for Tanks {
                 vec![Param::free("k_lin_per_s", "1/s", 0.0, 0.0, 0.1)],
             ),
             Effect::new(
+                EffectKind::HeadDependentCd,
+                "upper tank orifice (discharge coefficient varying with head)",
+                "state",
+                vec![Param::free("beta_upper", "-", 0.0, -0.45, 1.0)],
+            ),
+            Effect::new(
+                EffectKind::HeadDependentCd,
+                "lower tank orifice (discharge coefficient varying with head)",
+                "state",
+                vec![Param::free("beta_lower", "-", 0.0, -0.45, 1.0)],
+            ),
+            Effect::new(
                 EffectKind::SensorLag,
                 "lower-tank level sensor (y)",
                 "output",
                 vec![Param::free("tau_s", "s", 0.0, 0.0, 60.0)],
             )
             .with_starts(vec![vec![4.0], vec![20.0]]),
+            Effect::new(
+                EffectKind::SampleTiming,
+                "lower-tank level sensor (y), instant of reading within the sample interval",
+                "output",
+                vec![Param::free("reading_delay_fraction", "-", 0.0, 0.0, 1.0)],
+            )
+            .with_starts(vec![vec![0.5], vec![0.9]]),
             Effect::new(
                 EffectKind::TransportDelay,
                 "pump input (u)",

@@ -1,7 +1,7 @@
 //! Acceptance: the concealed-effects suite. Each case hides one effect at about the noise level
 //! (or none) plus a few per cent of calibratable drift; the diagnosis must name the right effect
 //! in at least 10 of the effect cases and nothing on every case without one.
-use diagnosis::generator::{generate, suite};
+use diagnosis::generator::{generate, signature_in_noise_units, suite};
 use diagnosis::{diagnose, Request};
 
 /// Which library effect name the diagnosis must give for each generator case name.
@@ -17,12 +17,26 @@ fn expected(case: &str) -> Option<&'static str> {
         "pump curve" => "pump curve",
         "head-dependent Cd" => "head-dependent discharge coefficient",
         "inlet inertia" => "inlet water inertia",
+        "dead zone" => "dead zone",
+        "missed steps" => "missed steps above a rate",
+        "seiche" => "basin seiche mode",
         _ => return None,
     })
 }
 
 #[test]
 fn concealed_effects_suite() {
+    run_suite(0);
+}
+
+/// The same suite with fresh noise seeds (the drift and the hidden values are the suite's):
+/// the selection rule was fixed on the seeds above, so this is the out-of-sample check.
+#[test]
+fn concealed_effects_suite_on_fresh_noise_seeds() {
+    run_suite(1000);
+}
+
+fn run_suite(seed_offset: u64) {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let model = root.join("models/padova-flume.toml");
     let text = std::fs::read_to_string(&model).unwrap();
@@ -31,15 +45,30 @@ fn concealed_effects_suite() {
     let mut false_alarms = 0;
     let mut none_cases = 0;
     let mut table = String::new();
-    for (i, case) in suite(1440.0).into_iter().enumerate() {
-        let p = std::env::temp_dir().join(format!("diag-suite-{i}.csv"));
+    for (i, mut case) in suite(1440.0).into_iter().enumerate() {
+        case.seed += seed_offset;
+        let p = std::env::temp_dir().join(format!("diag-suite-{seed_offset}-{i}.csv"));
         std::fs::write(&p, generate(&text, &case).unwrap().to_csv()).unwrap();
-        let req = Request::new(model.clone(), p, "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],weir_pot=weir_pot_mm[mm],probe_sea=probe_sea_cm[cm]");
+        let req = Request::new(model.clone(), p.clone(), "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],weir_pot=weir_pot_mm[mm],probe_sea=probe_sea_cm[cm]");
         let r = diagnose(&req).unwrap();
+        let _ = std::fs::remove_file(&p);
+        // the effect named first, if it survives the backward re-checks to the final model
+        let named: Vec<String> = r
+            .ladder
+            .last()
+            .map(|x| {
+                x.model
+                    .effects
+                    .iter()
+                    .map(|e| format!("{} at {}", e.name(), e.place))
+                    .collect()
+            })
+            .unwrap_or_default();
         let first = r
             .ladder
             .first()
             .map(|x| x.added.clone())
+            .filter(|a| named.contains(a))
             .unwrap_or_else(|| "nothing".into());
         match expected(&case.name) {
             Some(want) => {
@@ -55,7 +84,11 @@ fn concealed_effects_suite() {
                 }
             }
         }
-        table.push_str(&format!("{:<20} -> {first}\n", case.name));
+        let sig = signature_in_noise_units(&text, &case).unwrap();
+        table.push_str(&format!(
+            "{:<20} signature/noise [{:.2}, {:.2}, {:.2}] -> {first} (final: {named:?})\n",
+            case.name, sig[0], sig[1], sig[2]
+        ));
     }
     eprintln!("{table}");
     assert!(none_cases >= 3 && effect_cases + none_cases >= 12);

@@ -1,0 +1,165 @@
+//! `tidebench diagnose` and `tidebench conceal`: thin wrappers over the diagnosis library.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args, Clone, Debug)]
+pub struct DiagnoseArgs {
+    /// Model file (models/padova-flume.toml, models/cascaded-tanks.toml, models/emps-force.toml).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Recording, CSV with a header row.
+    #[arg(long)]
+    pub recording: PathBuf,
+    /// Column mapping `port=column[unit],...` (`t`, `u` and the model's measured ports).
+    #[arg(long)]
+    pub columns: String,
+    /// Mapping of a separately recorded held-out experiment in the same file.
+    #[arg(long)]
+    pub holdout_columns: Option<String>,
+    /// Held-out share of the record when there is no held-out mapping.
+    #[arg(long, default_value_t = 0.3)]
+    pub holdout_fraction: f64,
+    /// Sample time when the mapping has no `t`.
+    #[arg(long)]
+    pub sample_time_s: Option<f64>,
+    /// Output folder for report.json, the improved model and the plots (default: a fresh
+    /// folder under reports/runs/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+pub fn diagnose(a: &DiagnoseArgs) -> ExitCode {
+    let mut req = diagnosis::Request::new(a.model.clone(), a.recording.clone(), &a.columns);
+    req.holdout_columns = a.holdout_columns.clone();
+    req.holdout_fraction = a.holdout_fraction;
+    req.sample_time_s = a.sample_time_s;
+    let report = match diagnosis::diagnose(&req) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    print!("{}", report.terminal_summary());
+    let stem = a
+        .model
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("model");
+    let dir = super::out_dir(a.out.clone(), &format!("diagnose-{stem}"));
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        eprintln!("error: {}: {e}", dir.display());
+        return ExitCode::from(3);
+    }
+    match diagnosis::write_outputs(&report, &dir) {
+        Ok(paths) => {
+            for p in paths {
+                println!("  wrote {}", p.display());
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(3)
+        }
+    }
+}
+
+#[derive(clap::Args, Clone, Debug)]
+pub struct ConcealArgs {
+    /// Case name of the suite (`--list` shows them), e.g. `backlash`, `none`.
+    #[arg(long, default_value = "backlash")]
+    pub case: String,
+    /// Index among the cases of that name (the suite has three `none`).
+    #[arg(long, default_value_t = 0)]
+    pub index: usize,
+    /// Noise seed (default: the suite's seed for the case).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Length of the recording, s.
+    #[arg(long, default_value_t = 1440.0)]
+    pub duration_s: f64,
+    /// Plant model the recording is generated on.
+    #[arg(long, default_value = "models/padova-flume.toml")]
+    pub model: PathBuf,
+    /// Output CSV (columns t_s,u_steps,probe_inlet_cm,weir_pot_mm,probe_sea_cm).
+    #[arg(long, default_value = "concealed.csv")]
+    pub out: PathBuf,
+    /// List the cases and exit.
+    #[arg(long)]
+    pub list: bool,
+}
+
+/// The column mapping a `tidebench run` / `conceal` flume recording needs.
+pub const FLUME_COLUMNS: &str = "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],weir_pot=weir_pot_mm[mm],probe_sea=probe_sea_cm[cm]";
+
+pub fn conceal(a: &ConcealArgs) -> ExitCode {
+    if !(a.duration_s.is_finite() && a.duration_s > 0.0 && a.duration_s <= 86_400.0) {
+        eprintln!(
+            "error: --duration-s {} must be in (0, 86400] s",
+            a.duration_s
+        );
+        return ExitCode::from(2);
+    }
+    let suite = diagnosis::generator::suite(a.duration_s);
+    if a.list {
+        for c in &suite {
+            println!(
+                "{:<20} seed {:<3} drift Cq {:+.0} %, Af {:+.0} %, Qin {:+.0} %",
+                c.name,
+                c.seed,
+                100.0 * c.drift[0],
+                100.0 * c.drift[1],
+                100.0 * c.drift[2]
+            );
+        }
+        return ExitCode::SUCCESS;
+    }
+    let Some(mut case) = suite
+        .iter()
+        .filter(|c| c.name == a.case)
+        .nth(a.index)
+        .cloned()
+    else {
+        let names: Vec<&str> = suite.iter().map(|c| c.name.as_str()).collect();
+        eprintln!(
+            "error: no case `{}` #{} (cases: {})",
+            a.case,
+            a.index,
+            names.join(", ")
+        );
+        return ExitCode::from(2);
+    };
+    if let Some(s) = a.seed {
+        case.seed = s;
+    }
+    let text = match std::fs::read_to_string(&a.model) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: {}: {e}", a.model.display());
+            return ExitCode::from(2);
+        }
+    };
+    let rec = match diagnosis::generator::generate(&text, &case) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if let Err(e) = std::fs::write(&a.out, rec.to_csv()) {
+        eprintln!("error: {}: {e}", a.out.display());
+        return ExitCode::from(3);
+    }
+    println!(
+        "wrote {} ({} rows, case `{}`, seed {}); diagnose it with:\n  tidebench diagnose --model {} --recording {} --columns '{FLUME_COLUMNS}'",
+        a.out.display(),
+        rec.t_s.len(),
+        case.name,
+        case.seed,
+        a.model.display(),
+        a.out.display()
+    );
+    ExitCode::SUCCESS
+}
