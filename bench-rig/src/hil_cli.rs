@@ -216,6 +216,8 @@ fn run_one_inner(
                             truth: &truth,
                             health: r.health,
                             at_end_stop: r.at_end_stop,
+                            fault_active: r.fault_active,
+                            fault_effect: r.fault_effect,
                         })?;
                     }
                     Err(e) => {

@@ -51,6 +51,10 @@ enum Cmd {
         out: Option<PathBuf>,
         #[arg(long, value_enum)]
         fidelity: Option<FidelityArg>,
+        /// Also write the fault table (every fault tried, how often, what held) of the scenarios
+        /// with faults to this markdown file (docs/faults.md's tables).
+        #[arg(long)]
+        faults_table: Option<PathBuf>,
     },
     /// Identify the scenario's plant with a step test and print the PI (SIMC, AMIGO) and i-PI
     /// (the documented rule) parameters it gives.
@@ -550,9 +554,11 @@ fn main() -> ExitCode {
             scenarios,
             out,
             fidelity,
+            faults_table,
         } => {
             let mut failed = Vec::new();
             let mut cases = Vec::new();
+            let mut with_faults = Vec::new();
             for p in &scenarios {
                 let sc = match load(Some(p)) {
                     Ok(s) => s,
@@ -578,6 +584,9 @@ fn main() -> ExitCode {
                             None => dir.join("report.html").display().to_string(),
                         };
                         cases.extend(suite_cases(&s, &href));
+                        if bench_rig::faults::enabled(&sc) {
+                            with_faults.push(s);
+                        }
                     }
                     Err(e) => return fail(e),
                 }
@@ -593,6 +602,16 @@ fn main() -> ExitCode {
             .and_then(|_| {
                 std::fs::write(&junit, reports::suite::junit_xml("tidebench check", &cases))
             });
+            if let Some(path) = &faults_table {
+                let runs: Vec<&summary::Summary> = with_faults.iter().collect();
+                let md = bench_rig::faults::markdown(&runs);
+                print!("{md}");
+                if let Err(e) = std::fs::write(path, &md) {
+                    eprintln!("error: {}: {e}", path.display());
+                    return ExitCode::from(3);
+                }
+                println!("check: wrote {}", path.display());
+            }
             match written {
                 Ok(()) => println!("check: wrote {} and {}", index.display(), junit.display()),
                 Err(e) => {

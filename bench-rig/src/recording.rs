@@ -3,7 +3,9 @@
 //! Columns (documented in the README): `t_s, seq, yr_cm, dyr_cm_per_s, y_cm, e_cm, u_steps,
 //! u_unlimited_steps, saturated, sample_valid, f_hat_cm_per_s, dy_hat_cm_per_s`, then one column
 //! per sensor (`<sensor>_<unit>`), one per noise-free truth channel (`true_<name>_<unit>`, see
-//! [`column_name`]), and `health`. Floats are written in the shortest form that round-trips
+//! [`column_name`]), and `health`; a scenario with `[[fault]]` tables adds `fault_active` and
+//! `fault_effect` last (bit i: fault i's window is on / fault i acted this period; see
+//! `crate::faults`), a fault-free one writes exactly the columns above. Floats are written in the shortest form that round-trips
 //! (ryu; `NaN`, `inf`), so a recording read back gives the same bits and two runs can be compared
 //! byte for byte. The digest is FNV-1a over the bytes of every data row.
 //!
@@ -47,6 +49,7 @@ struct Block {
     f: Vec<f64>,
     ints: Vec<(u64, i64, u8, u8)>,
     health: Vec<Health>,
+    faults: Vec<(u32, u32)>,
     rows: usize,
 }
 
@@ -56,6 +59,7 @@ impl Block {
             f: vec![0.0; BLOCK_ROWS * width],
             ints: vec![(0, 0, 0, 0); BLOCK_ROWS],
             health: vec![Health::Ok; BLOCK_ROWS],
+            faults: vec![(0, 0); BLOCK_ROWS],
             rows: 0,
         }
     }
@@ -73,6 +77,16 @@ pub struct Recorder {
 impl Recorder {
     /// Creates the file, writes the header and starts the writer thread.
     pub fn create(path: &Path, plant: &Plant) -> std::io::Result<Recorder> {
+        Recorder::create_with(path, plant, false)
+    }
+
+    /// [`Recorder::create`], with the `fault_active` and `fault_effect` columns when
+    /// `fault_columns` (a scenario with faults).
+    pub fn create_with(
+        path: &Path,
+        plant: &Plant,
+        fault_columns: bool,
+    ) -> std::io::Result<Recorder> {
         let mut out = BufWriter::with_capacity(1 << 16, File::create(path)?);
         let mut header = String::from(
             "t_s,seq,yr_cm,dyr_cm_per_s,y_cm,e_cm,u_steps,u_unlimited_steps,saturated,sample_valid,f_hat_cm_per_s,dy_hat_cm_per_s",
@@ -83,7 +97,11 @@ impl Recorder {
         for c in plant.truth_channels() {
             header.push_str(&format!(",{}", column_name("true_", &c.name, c.unit)));
         }
-        header.push_str(",health\n");
+        header.push_str(if fault_columns {
+            ",health,fault_active,fault_effect\n"
+        } else {
+            ",health\n"
+        });
         out.write_all(header.as_bytes())?;
         let n_sensors = plant.sensors().len();
         let width = FIXED_F64 + n_sensors + plant.truth_channels().len();
@@ -94,7 +112,7 @@ impl Recorder {
         }
         let writer = std::thread::Builder::new()
             .name("recorder".into())
-            .spawn(move || write_blocks(out, full, to_loop, width, n_sensors))?;
+            .spawn(move || write_blocks(out, full, to_loop, width, n_sensors, fault_columns))?;
         Ok(Recorder {
             width,
             current: Some(Block::new(width)),
@@ -117,6 +135,7 @@ impl Recorder {
         sensors: &[f64],
         truth: &[f64],
         health: &Health,
+        faults: (u32, u32),
     ) -> std::io::Result<()> {
         let w = self.width;
         let Some(b) = self.current.as_mut() else {
@@ -140,6 +159,7 @@ impl Recorder {
         row[FIXED_F64 + ns..FIXED_F64 + ns + nt].copy_from_slice(&truth[..nt]);
         b.ints[i] = (seq, out.u.0, out.saturated as u8, out.sample_valid as u8);
         b.health[i] = *health;
+        b.faults[i] = faults;
         b.rows += 1;
         if b.rows == BLOCK_ROWS {
             self.ship()?;
@@ -184,6 +204,7 @@ fn write_blocks(
     back: SyncSender<Block>,
     width: usize,
     n_sensors: usize,
+    fault_columns: bool,
 ) -> std::io::Result<u64> {
     use std::fmt::Write as _;
     let mut digest = FNV_OFFSET;
@@ -225,12 +246,17 @@ fn write_blocks(
                 num(&mut l, *v);
             }
             let _ = match b.health[i] {
-                Health::Ok => writeln!(l, ",ok"),
-                Health::NonFinite { quantity } => writeln!(l, ",non_finite:{quantity}"),
+                Health::Ok => write!(l, ",ok"),
+                Health::NonFinite { quantity } => write!(l, ",non_finite:{quantity}"),
                 Health::OutOfRange { quantity, value } => {
-                    writeln!(l, ",out_of_range:{quantity}={value}")
+                    write!(l, ",out_of_range:{quantity}={value}")
                 }
             };
+            if fault_columns {
+                let (a, e) = b.faults[i];
+                let _ = write!(l, ",{a},{e}");
+            }
+            l.push('\n');
             for byte in l.as_bytes() {
                 digest ^= *byte as u64;
                 digest = digest.wrapping_mul(FNV_PRIME);

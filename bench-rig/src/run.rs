@@ -72,6 +72,10 @@ pub struct ControllerRun {
     /// tick jitter, round-trip percentiles), as the plant emulator measured them.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub link: Option<serde_json::Value>,
+    /// Scenarios with faults only: how often each was on and acted, and what the invariants
+    /// measure.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub faults: Option<crate::faults::FaultReport>,
 }
 
 /// Actuator limits: the drive's own, narrowed by the scenario's `[limits]`.
@@ -117,6 +121,11 @@ pub struct Row<'a> {
     /// Plant health after the period.
     pub health: Health,
     pub at_end_stop: bool,
+    /// Bit i: fault i of the scenario's `[[fault]]` list had its window on this period
+    /// (0 without faults).
+    pub fault_active: u32,
+    /// Bit i: fault i acted on this period (a frame dropped, a reading changed, steps lost...).
+    pub fault_effect: u32,
 }
 
 /// Where the loop puts each period: the recorder and the metrics in process, a publisher in the
@@ -190,6 +199,7 @@ where
     while k < spec.periods {
         pacer.tick(k);
         let t = Seconds(k as f64 * h.s());
+        plant.begin_period(k);
         plant.sense(sensors);
         plant.truth(truth);
         let r = reference.sample(t);
@@ -215,6 +225,8 @@ where
         };
         let out = cmd.output;
         let report = plant.apply(out.u, h);
+        let (pa, pe) = plant.fault_bits();
+        let (ca, ce) = ctrl.fault_bits();
         sink.row(&Row {
             k,
             t,
@@ -225,6 +237,8 @@ where
             truth,
             health: report.health,
             at_end_stop: report.at_end_stop,
+            fault_active: pa | ca,
+            fault_effect: pe | ce,
         })?;
         k += 1;
         if report.health != Health::Ok {
@@ -253,6 +267,7 @@ pub struct Scoring {
     saturated: u64,
     end_stops: u64,
     invalid: u64,
+    faults: Option<crate::faults::FaultTally>,
 }
 
 impl Scoring {
@@ -266,9 +281,18 @@ impl Scoring {
         let h = Seconds(*sc.file.scenario.control_period_s.get_ref());
         let file_name = recording_file_name(controller_name);
         let path = out_dir.join(&file_name);
-        let rec = Recorder::create(&path, plant).map_err(|source| RunError::Recording {
-            path: path.display().to_string(),
-            source,
+        let faults = if crate::faults::enabled(sc) {
+            let f = crate::faults::compile_all(sc, plant)
+                .map_err(|e| RunError::Setup(e.to_string()))?;
+            Some(crate::faults::FaultTally::new(sc, plant, f))
+        } else {
+            None
+        };
+        let rec = Recorder::create_with(&path, plant, faults.is_some()).map_err(|source| {
+            RunError::Recording {
+                path: path.display().to_string(),
+                source,
+            }
         })?;
         let transient = Seconds(sc.transient_s());
         Ok(Scoring {
@@ -282,6 +306,7 @@ impl Scoring {
             saturated: 0,
             end_stops: 0,
             invalid: 0,
+            faults,
         })
     }
 
@@ -315,6 +340,7 @@ impl Scoring {
             invalid_samples: self.invalid,
             end_stop_periods: self.end_stops,
             link: None,
+            faults: self.faults.map(|t| t.finish()),
         })
     }
 }
@@ -332,6 +358,10 @@ impl RowSink for Scoring {
         self.saturated += out.saturated as u64;
         self.invalid += !out.sample_valid as u64;
         self.end_stops += row.at_end_stop as u64;
+        if let Some(f) = self.faults.as_mut() {
+            f.row(row);
+        }
+        let fault_bits = (row.fault_active, row.fault_effect);
         self.rec
             .row(
                 t,
@@ -342,6 +372,7 @@ impl RowSink for Scoring {
                 row.sensors,
                 row.truth,
                 &row.health,
+                fault_bits,
             )
             .map_err(|source| RunError::Recording {
                 path: self.path.display().to_string(),
@@ -432,6 +463,28 @@ pub fn run_controller(
     let mut scoring = Scoring::create(sc, plant, &spec.name, out_dir)?;
     let mut sensors = vec![0.0; plant.sensors().len()];
     let mut truth = vec![0.0; plant.truth_channels().len()];
+    if crate::faults::enabled(sc) {
+        let (mut fp, mut fc) = crate::faults::wrap(sc, plant, plant_link, ctrl_link)
+            .map_err(|e| RunError::Setup(e.to_string()))?;
+        let started = Instant::now();
+        let end = run_loop(
+            &p.spec,
+            &p.reference,
+            &mut fp,
+            &mut fc,
+            &mut scoring,
+            &mut Lockstep,
+            &mut sensors,
+            &mut truth,
+        )?;
+        let wall = started.elapsed().as_secs_f64();
+        let mut run = scoring.finish(spec, end.outcome, wall)?;
+        if let Some(f) = run.faults.as_mut() {
+            f.link = Some(fc.counters);
+            f.actuator = Some(fp.counters);
+        }
+        return Ok(run);
+    }
     let started = Instant::now();
     let end = run_loop(
         &p.spec,

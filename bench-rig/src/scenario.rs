@@ -41,6 +41,13 @@ pub struct ScenarioFile {
     /// Plant variations and seeds for `tidebench sweep`.
     #[serde(default)]
     pub sweep: Option<SweepSpec>,
+    /// Scripted faults (`[[fault]]`, see `crate::faults`); checked against the model when the
+    /// plant is built (`summary::plant_for`).
+    #[serde(default, rename = "fault")]
+    pub faults: Vec<crate::faults::FaultSpec>,
+    /// `[faults]`: plausibility range and `[faults.must_hold]` invariants.
+    #[serde(default, rename = "faults")]
+    pub fault_settings: Option<crate::faults::FaultSettings>,
 }
 
 /// `[sweep]`: `runs` runs, run i with its own noise seed (scenario seed + i) and each listed

@@ -146,7 +146,9 @@ pub fn plant_for(sc: &Scenario, fidelity: Option<FidelitySpec>) -> Result<Plant,
         }
         .into());
     }
-    Ok(plant.with_fidelity(f))
+    let plant = plant.with_fidelity(f);
+    crate::faults::compile_all(sc, &plant)?;
+    Ok(plant)
 }
 
 /// Identifies the scenario's plant at its operating level (the reference's mean) (reduced fidelity; the drive's fidelity
@@ -304,7 +306,18 @@ pub fn run_scenario_with(
             )),
             _ => None,
         };
-        let verdicts = verdicts(spec, &run);
+        let mut verdicts = verdicts(spec, &run);
+        if let Some(f) = &run.faults {
+            verdicts.extend(crate::faults::verdicts(
+                sc,
+                &plant,
+                f,
+                run.true_error_metrics
+                    .as_ref()
+                    .unwrap_or(&run.metrics)
+                    .itse_cm2_s2,
+            ));
+        }
         let passed = verdicts.iter().all(|v| v.passed);
         controllers.push(ControllerSummary {
             parameters: parameters(spec),
@@ -419,6 +432,11 @@ pub fn failures(s: &Summary) -> Vec<String> {
                 out.push(format!(
                     "{} / {}: the run did not complete ({:?})",
                     s.scenario, c.run.name, c.run.outcome
+                ));
+            } else if v.limit == 0.0 {
+                out.push(format!(
+                    "{} / {}: {} = {} (must be 0)",
+                    s.scenario, c.run.name, v.check, v.value
                 ));
             } else {
                 out.push(format!(

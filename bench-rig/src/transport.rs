@@ -55,6 +55,11 @@ pub trait ControllerLink {
     /// A frame with `reset` set first restarts the controller bumplessly.
     fn exchange(&mut self, frame: &SensorFrame<'_>, dt: Seconds)
         -> Result<CommandFrame, LinkError>;
+    /// Fault layer only (`crate::faults`): bits of the faults whose window is on this period and
+    /// of those that acted. Plain links have none.
+    fn fault_bits(&self) -> (u32, u32) {
+        (0, 0)
+    }
 }
 
 /// The plant side of the loop.
@@ -65,6 +70,53 @@ pub trait PlantLink {
     fn truth(&mut self, out: &mut [f64]);
     /// Holds `target` for `dt` and advances the plant.
     fn apply(&mut self, target: Steps, dt: Seconds) -> StepReport;
+    /// Period `k` starts (called by the loop before `sense`; the fault layer keeps time by it).
+    fn begin_period(&mut self, _k: u64) {}
+    /// Actuator fault hook: scale every pump's flow by `factor` from the next `apply` on (see
+    /// `plant_emulator::PlantState::set_pump_flow_factor`). Returns false when the plant has no
+    /// such hook (a real rig).
+    fn set_pump_flow_factor(&mut self, _factor: f64) -> bool {
+        false
+    }
+    /// Fault layer only: as [`ControllerLink::fault_bits`].
+    fn fault_bits(&self) -> (u32, u32) {
+        (0, 0)
+    }
+}
+
+/// A borrowed link is a link (so a decorator can wrap a link its owner still needs afterwards).
+impl<C: ControllerLink + ?Sized> ControllerLink for &mut C {
+    fn exchange(
+        &mut self,
+        frame: &SensorFrame<'_>,
+        dt: Seconds,
+    ) -> Result<CommandFrame, LinkError> {
+        (**self).exchange(frame, dt)
+    }
+    fn fault_bits(&self) -> (u32, u32) {
+        (**self).fault_bits()
+    }
+}
+
+impl<P: PlantLink + ?Sized> PlantLink for &mut P {
+    fn sense(&mut self, out: &mut [f64]) {
+        (**self).sense(out)
+    }
+    fn truth(&mut self, out: &mut [f64]) {
+        (**self).truth(out)
+    }
+    fn apply(&mut self, target: Steps, dt: Seconds) -> StepReport {
+        (**self).apply(target, dt)
+    }
+    fn begin_period(&mut self, k: u64) {
+        (**self).begin_period(k)
+    }
+    fn set_pump_flow_factor(&mut self, factor: f64) -> bool {
+        (**self).set_pump_flow_factor(factor)
+    }
+    fn fault_bits(&self) -> (u32, u32) {
+        (**self).fault_bits()
+    }
 }
 
 /// A controller called directly, in this process.
@@ -107,6 +159,11 @@ impl PlantLink for InProcessPlant<'_> {
     fn apply(&mut self, target: Steps, dt: Seconds) -> StepReport {
         self.plant.step(&mut self.state, target, dt)
     }
+
+    fn set_pump_flow_factor(&mut self, factor: f64) -> bool {
+        self.state.set_pump_flow_factor(factor);
+        true
+    }
 }
 
 /// The plant emulator's per-period record for the bench, on `<prefix>/record`.
@@ -126,18 +183,20 @@ impl PlantLink for InProcessPlant<'_> {
 /// | 84 | 1 | bits: saturated, sample_valid, at_end_stop |
 /// | 85 | 1 | health: 0 ok, 1 non-finite, 2 out of range |
 /// | 86 | 32 | health quantity name, UTF-8, zero padded |
-/// | 118 | 8 S | sensors (f64) |
-/// | 118 + 8 S | 8 T | truth channels (f64) |
+/// | 118 | 4 | fault_active (u32: bit i, fault i's window is on) |
+/// | 122 | 4 | fault_effect (u32: bit i, fault i acted this period) |
+/// | 126 | 8 S | sensors (f64) |
+/// | 126 + 8 S | 8 T | truth channels (f64) |
 pub mod record {
     use crate::run::Row;
     use controller::{ControlOutput, RefSample};
     use plant_emulator::Health;
     use wire::{Seconds, Steps};
 
-    pub const VERSION: u8 = 1;
+    pub const VERSION: u8 = 2;
     pub const ROW: u8 = b'R';
     pub const END: u8 = b'E';
-    const FIXED: usize = 118;
+    const FIXED: usize = 126;
     const NAME: usize = 32;
 
     /// Bytes of a row record for a model with `n_sensors` and `n_truth` channels.
@@ -200,6 +259,8 @@ pub mod record {
         let n = nb.len().min(NAME);
         out[86..86 + NAME].fill(0);
         out[86..86 + n].copy_from_slice(&nb[..n]);
+        out[118..122].copy_from_slice(&row.fault_active.to_le_bytes());
+        out[122..126].copy_from_slice(&row.fault_effect.to_le_bytes());
         let mut at = FIXED;
         for v in row.sensors.iter().chain(row.truth.iter()) {
             out[at..at + 8].copy_from_slice(&v.to_le_bytes());
@@ -216,6 +277,14 @@ pub mod record {
         pub out: ControlOutput,
         pub health: Health,
         pub at_end_stop: bool,
+        pub fault_active: u32,
+        pub fault_effect: u32,
+    }
+
+    fn u32_at(b: &[u8], at: usize) -> u32 {
+        let mut a = [0u8; 4];
+        a.copy_from_slice(&b[at..at + 4]);
+        u32::from_le_bytes(a)
     }
 
     fn f64_at(b: &[u8], at: usize) -> f64 {
@@ -290,6 +359,8 @@ pub mod record {
             },
             health,
             at_end_stop: b[84] & 4 != 0,
+            fault_active: u32_at(b, 118),
+            fault_effect: u32_at(b, 122),
         })
     }
 
@@ -333,6 +404,8 @@ pub mod record {
                     value: 99.0,
                 },
                 at_end_stop: true,
+                fault_active: 0x8000_0001,
+                fault_effect: 1,
             };
             let mut buf = vec![0u8; len(3, 4)];
             encode_row(&row, &mut buf);
@@ -342,6 +415,7 @@ pub mod record {
             assert_eq!(d.out, row.out);
             assert_eq!(d.health, row.health);
             assert!(d.at_end_stop);
+            assert_eq!((d.fault_active, d.fault_effect), (0x8000_0001, 1));
             for (a, b) in s
                 .iter()
                 .zip(sensors.iter())

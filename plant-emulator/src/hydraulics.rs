@@ -114,6 +114,9 @@ pub(crate) struct Scratch {
     k: [Vec<f64>; 4],
     stage_level_m: Vec<f64>,
     net_m3_s: Vec<f64>,
+    /// Factor on every pump's rated flow (1 nominal, 0 tripped), set through
+    /// `PlantState::set_pump_flow_factor`.
+    pub pump_flow_factor: f64,
 }
 
 impl Scratch {
@@ -124,6 +127,7 @@ impl Scratch {
             k: [vec![0.0; ne], vec![0.0; ne], vec![0.0; ne], vec![0.0; ne]],
             stage_level_m: vec![0.0; net.volumes.len()],
             net_m3_s: vec![0.0; nn],
+            pump_flow_factor: 1.0,
         }
     }
 }
@@ -172,6 +176,19 @@ impl Network {
         }
     }
 
+    /// Multiplies every pump's flow in `q` by `factor` (a pump trip: 0; nominal: 1, a no-op).
+    #[inline]
+    fn scale_pumps(&self, q: &mut [f64], factor: f64) {
+        if factor == 1.0 {
+            return;
+        }
+        for (e, qe) in self.elements.iter().zip(q.iter_mut()) {
+            if matches!(e.kind, ElementKind::Pump { .. }) {
+                *qe *= factor;
+            }
+        }
+    }
+
     /// Net inflow of every node (m^3/s) for element flows `q`.
     fn net_inflow(&self, q: &[f64], net: &mut [f64]) {
         net.iter_mut().for_each(|x| *x = 0.0);
@@ -213,17 +230,22 @@ impl Network {
         h_s: f64,
     ) {
         let mid = 0.5 * (travel0_m + travel1_m);
+        let pf = s.pump_flow_factor;
         let [k1, k2, k3, k4] = &mut s.k;
         self.flows(levels_m, travel0_m, k1);
+        self.scale_pumps(k1, pf);
         self.net_inflow(k1, &mut s.net_m3_s);
         self.stage(levels_m, 0.5 * h_s, &s.net_m3_s, &mut s.stage_level_m);
         self.flows(&s.stage_level_m, mid, k2);
+        self.scale_pumps(k2, pf);
         self.net_inflow(k2, &mut s.net_m3_s);
         self.stage(levels_m, 0.5 * h_s, &s.net_m3_s, &mut s.stage_level_m);
         self.flows(&s.stage_level_m, mid, k3);
+        self.scale_pumps(k3, pf);
         self.net_inflow(k3, &mut s.net_m3_s);
         self.stage(levels_m, h_s, &s.net_m3_s, &mut s.stage_level_m);
         self.flows(&s.stage_level_m, travel1_m, k4);
+        self.scale_pumps(k4, pf);
         for ((((q, a), b), c), d) in flows_m3_s
             .iter_mut()
             .zip(&*k1)

@@ -130,6 +130,23 @@ impl PlantState {
     pub fn crest_travel_mm(&self) -> f64 {
         self.travel_mm
     }
+    /// Actuator fault hook: every pump delivers `factor` times its rated `flow_m3_s` from the
+    /// next `step` on (1 nominal, 0 a tripped pump, values in between a pump spinning back up
+    /// after a restart). The caller owns the fault's timing; the factor stays until set again.
+    /// Non-finite or negative factors are stored as 0 (a pump never runs backwards).
+    /// Units: dimensionless. Validity: any `dt`; the pump model stays Q = factor * Q_rated
+    /// (a constant-flow pump, crate docs), no inertia beyond what the caller ramps.
+    pub fn set_pump_flow_factor(&mut self, factor: f64) {
+        self.scratch.pump_flow_factor = if factor.is_finite() && factor > 0.0 {
+            factor
+        } else {
+            0.0
+        };
+    }
+    /// The pump flow factor set by [`PlantState::set_pump_flow_factor`] (1 by default).
+    pub fn pump_flow_factor(&self) -> f64 {
+        self.scratch.pump_flow_factor
+    }
 }
 
 fn health_of(h: Health) -> StepReport {
@@ -549,11 +566,15 @@ impl Plant {
         let travel_m = state.travel_mm * 1e-3;
         let levels = state.level_m.iter().map(|h| h * 100.0);
         let drive = [state.travel_mm, self.rotor_steps(state)];
-        let flows = self
-            .net
-            .elements
-            .iter()
-            .map(|e| Network::flow(e, &state.level_m, travel_m) * 1e3);
+        let pf = state.scratch.pump_flow_factor;
+        let flows = self.net.elements.iter().map(|e| {
+            let f = if matches!(e.kind, ElementKind::Pump { .. }) {
+                pf
+            } else {
+                1.0
+            };
+            Network::flow(e, &state.level_m, travel_m) * f * 1e3
+        });
         let currents = [state.motor.x[0], state.motor.x[1]].into_iter().take(
             if self.fidelity == Fidelity::Full {
                 2

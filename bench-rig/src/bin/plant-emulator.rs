@@ -461,16 +461,35 @@ fn run() -> Result<ExitCode> {
     let mut sensors = vec![0.0; ns];
     let mut truth = vec![0.0; nt];
     let started = Instant::now();
-    let end = run_loop(
-        &p.spec,
-        &p.reference,
-        &mut plant_link,
-        &mut link,
-        &mut sink,
-        &mut pacer,
-        &mut sensors,
-        &mut truth,
-    );
+    // The scenario's faults (if any) wrap both links exactly as in process (bench_rig::faults).
+    let mut fault_counters = None;
+    let end = if bench_rig::faults::enabled(&sc) {
+        let (mut fp, mut fc) = bench_rig::faults::wrap(&sc, &plant, &mut plant_link, &mut link)
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let end = run_loop(
+            &p.spec,
+            &p.reference,
+            &mut fp,
+            &mut fc,
+            &mut sink,
+            &mut pacer,
+            &mut sensors,
+            &mut truth,
+        );
+        fault_counters = Some(serde_json::json!({"link": fc.counters, "actuator": fp.counters}));
+        end
+    } else {
+        run_loop(
+            &p.spec,
+            &p.reference,
+            &mut plant_link,
+            &mut link,
+            &mut sink,
+            &mut pacer,
+            &mut sensors,
+            &mut truth,
+        )
+    };
     let loop_wall_s = started.elapsed().as_secs_f64();
     link.poll_status();
     let (outcome, periods) = match end {
@@ -513,6 +532,9 @@ fn run() -> Result<ExitCode> {
             "malformed": st.malformed, "stale": st.stale, "late": st.late, "gaps": st.gaps,
             "last_seq_seen": st.last_seq_seen,
         });
+    }
+    if let Some(f) = fault_counters {
+        stats["fault_layer"] = f;
     }
     let end_json = serde_json::json!({ "outcome": outcome, "link": stats });
     sink.publisher

@@ -1,0 +1,363 @@
+//! Fault injection, scripted in scenarios and timestamped in the recording.
+//!
+//! - [`spec`]: the `[[fault]]` and `[faults]` tables, their validation, the schedule in periods.
+//! - [`link`]: [`FaultyController`], link faults on either direction for any `ControllerLink`.
+//! - [`plant`]: [`FaultyPlant`], sensor and actuator faults for any `PlantLink`.
+//! - this module: what a run's rows say about its faults ([`FaultTally`], fed by the same
+//!   `Scoring` for every transport), the `[faults.must_hold]` verdicts, and the markdown table
+//!   of docs/faults.md (`tidebench check --faults-table`).
+//!
+//! The decorators sit between `run::run_loop` and the real links, so the loop, the controller
+//! and the transports do not change; a scenario without faults runs without them (its recording
+//! and digest are exactly what they were).
+
+pub mod link;
+pub mod plant;
+pub mod spec;
+
+pub use link::{FaultyController, LinkCounters};
+pub use plant::{fault_rng, ActuatorCounters, FaultyPlant};
+pub use spec::{Direction, Fault, FaultKind, FaultSettings, FaultSpec, MustHold, Target};
+
+use crate::scenario::{line_col, Scenario, ScenarioError};
+use crate::summary::Verdict;
+use plant_emulator::Plant;
+use serde::Serialize;
+
+/// Whether the scenario scripts any fault or fault setting (then the fault layer is on).
+pub fn enabled(sc: &Scenario) -> bool {
+    !sc.file.faults.is_empty() || sc.file.fault_settings.is_some()
+}
+
+/// The scenario's faults compiled for its control period and the plant's sensors; errors carry
+/// file:line:col.
+pub fn compile_all(sc: &Scenario, plant: &Plant) -> Result<Vec<Fault>, ScenarioError> {
+    let h = *sc.file.scenario.control_period_s.get_ref();
+    let duration = *sc.file.scenario.duration_s.get_ref();
+    let sensors: Vec<(String, &str)> = plant
+        .sensors()
+        .iter()
+        .map(|c| (c.name.clone(), c.unit))
+        .collect();
+    let shown = sc.path.display().to_string();
+    if sc.file.faults.len() > spec::MAX_FAULTS {
+        let (line, col) = line_col(&sc.text, sc.text.find("[[fault]]").unwrap_or(0));
+        return Err(ScenarioError::Invalid {
+            path: shown,
+            line,
+            col,
+            message: format!(
+                "expected at most {} [[fault]] tables, found {}",
+                spec::MAX_FAULTS,
+                sc.file.faults.len()
+            ),
+        });
+    }
+    sc.file
+        .faults
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            spec::compile(f, i, h, duration, &sensors).map_err(|e| {
+                let (line, col) = line_col(&sc.text, e.offset);
+                ScenarioError::Invalid {
+                    path: shown.clone(),
+                    line,
+                    col,
+                    message: format!("[[fault]] {}: {}", i + 1, e.message),
+                }
+            })
+        })
+        .collect()
+}
+
+/// Wraps a run's two links in the fault layer for this scenario (the same call for every
+/// transport: the plant-emulator binary wraps its Zenoh controller link with it).
+pub fn wrap<P: crate::transport::PlantLink, C: crate::transport::ControllerLink>(
+    sc: &Scenario,
+    plant: &Plant,
+    plant_link: P,
+    ctrl_link: C,
+) -> Result<(FaultyPlant<P>, FaultyController<C>), ScenarioError> {
+    let faults = compile_all(sc, plant)?;
+    let seed = sc.file.scenario.seed;
+    Ok((
+        FaultyPlant::new(
+            plant_link,
+            &faults,
+            seed,
+            plant.truth_channels().len(),
+            rotor_index(plant),
+        ),
+        FaultyController::new(
+            ctrl_link,
+            &faults,
+            seed,
+            plant.sensors().len(),
+            valid_range_cm(sc),
+        ),
+    ))
+}
+
+/// The plausible range of the controlled reading from `[faults]` (unbounded when unset).
+pub fn valid_range_cm(sc: &Scenario) -> (f64, f64) {
+    let s = sc.file.fault_settings.as_ref();
+    (
+        s.and_then(|s| s.valid_level_min_cm)
+            .unwrap_or(f64::NEG_INFINITY),
+        s.and_then(|s| s.valid_level_max_cm)
+            .unwrap_or(f64::INFINITY),
+    )
+}
+
+/// Index of the rotor position (steps) among the plant's truth channels.
+pub fn rotor_index(plant: &Plant) -> Option<usize> {
+    plant
+        .truth_channels()
+        .iter()
+        .position(|c| c.unit == "steps")
+}
+
+/// Index of the crest travel (mm) among the plant's truth channels.
+pub fn travel_index(plant: &Plant) -> Option<usize> {
+    plant.truth_channels().iter().position(|c| c.unit == "mm")
+}
+
+/// How often one fault was on and acted, from the recorded masks.
+#[derive(Clone, Debug, Serialize)]
+pub struct FaultCount {
+    pub index: usize,
+    pub label: String,
+    pub start_s: f64,
+    pub end_s: f64,
+    pub active_periods: u64,
+    pub effect_periods: u64,
+}
+
+/// A run's fault record (summary.json `faults`).
+#[derive(Clone, Debug, Serialize)]
+pub struct FaultReport {
+    pub faults: Vec<FaultCount>,
+    /// Periods whose applied command came from a non-finite value.
+    pub nan_commands: u64,
+    /// Range of the true crest travel over the run, mm.
+    pub travel_min_mm: f64,
+    pub travel_max_mm: f64,
+    /// Longest time, in periods, from the start of a stretch of corrupted controlled readings to
+    /// the last change of the command inside it (0: held from the first corrupted period on).
+    pub max_periods_to_safe_state: u64,
+    /// Counters of the fault layer itself (in-process runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link: Option<LinkCounters>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actuator: Option<ActuatorCounters>,
+}
+
+/// Accumulates a [`FaultReport`] from the rows, for every transport. No allocation per row.
+pub struct FaultTally {
+    faults: Vec<Fault>,
+    active: Vec<u64>,
+    effect: Vec<u64>,
+    corrupt_mask: u32,
+    travel_index: Option<usize>,
+    nan_commands: u64,
+    travel_min_mm: f64,
+    travel_max_mm: f64,
+    prev_u: Option<i64>,
+    run_pos: Option<u64>,
+    max_to_safe: u64,
+}
+
+impl FaultTally {
+    pub fn new(sc: &Scenario, plant: &Plant, faults: Vec<Fault>) -> FaultTally {
+        let y = plant
+            .sensors()
+            .iter()
+            .position(|c| &c.name == sc.file.scenario.controlled_sensor.get_ref());
+        let corrupt_mask = faults
+            .iter()
+            .filter(|f| {
+                f.kind.corrupts_reading()
+                    && matches!(f.target, Target::Sensor(i, _) if Some(i) == y)
+            })
+            .fold(0, |m, f| m | f.bit());
+        let n = faults.len();
+        FaultTally {
+            faults,
+            active: vec![0; n],
+            effect: vec![0; n],
+            corrupt_mask,
+            travel_index: travel_index(plant),
+            nan_commands: 0,
+            travel_min_mm: f64::INFINITY,
+            travel_max_mm: f64::NEG_INFINITY,
+            prev_u: None,
+            run_pos: None,
+            max_to_safe: 0,
+        }
+    }
+
+    pub fn row(&mut self, row: &crate::run::Row<'_>) {
+        for (i, f) in self.faults.iter().enumerate() {
+            self.active[i] += (row.fault_active & f.bit() != 0) as u64;
+            self.effect[i] += (row.fault_effect & f.bit() != 0) as u64;
+        }
+        self.nan_commands += !row.out.u_unlimited.is_finite() as u64;
+        if let Some(x) = self.travel_index.and_then(|i| row.truth.get(i)) {
+            self.travel_min_mm = self.travel_min_mm.min(*x);
+            self.travel_max_mm = self.travel_max_mm.max(*x);
+        }
+        let u = row.out.u.0;
+        if row.fault_effect & self.corrupt_mask != 0 {
+            let pos = self.run_pos.map(|p| p + 1).unwrap_or(0);
+            self.run_pos = Some(pos);
+            if self.prev_u.is_some_and(|p| p != u) {
+                self.max_to_safe = self.max_to_safe.max(pos + 1);
+            }
+        } else {
+            self.run_pos = None;
+        }
+        self.prev_u = Some(u);
+    }
+
+    pub fn finish(self) -> FaultReport {
+        FaultReport {
+            faults: self
+                .faults
+                .iter()
+                .enumerate()
+                .map(|(i, f)| FaultCount {
+                    index: f.index,
+                    label: f.label(),
+                    start_s: f.start_s,
+                    end_s: f.end_s,
+                    active_periods: self.active[i],
+                    effect_periods: self.effect[i],
+                })
+                .collect(),
+            nan_commands: self.nan_commands,
+            travel_min_mm: self.travel_min_mm,
+            travel_max_mm: self.travel_max_mm,
+            max_periods_to_safe_state: self.max_to_safe,
+            link: None,
+            actuator: None,
+        }
+    }
+}
+
+/// The `[faults.must_hold]` verdicts of one controller's run.
+/// `itse_cm2_s2`: the run's ITSE on the true (noise-free) error when the plant has it, else on
+/// the measured one (a sensor fault corrupts the measured error itself).
+pub fn verdicts(
+    sc: &Scenario,
+    plant: &Plant,
+    report: &FaultReport,
+    itse_cm2_s2: f64,
+) -> Vec<Verdict> {
+    let Some(m) = sc.file.fault_settings.as_ref().map(|s| &s.must_hold) else {
+        return Vec::new();
+    };
+    let mut v = Vec::new();
+    let mut max = |check: &str, limit: f64, value: f64| {
+        v.push(Verdict {
+            check: check.into(),
+            limit,
+            value,
+            passed: value <= limit,
+        })
+    };
+    if m.no_nan_command {
+        max("no_nan_command", 0.0, report.nan_commands as f64);
+    }
+    if m.weir_within_travel {
+        let (lo, hi) = plant.travel_limits();
+        let lo_mm = m
+            .weir_travel_min_mm
+            .unwrap_or(lo.0 as f64 / plant.steps_per_mm());
+        let hi_mm = m
+            .weir_travel_max_mm
+            .unwrap_or(hi.0 as f64 / plant.steps_per_mm());
+        // How far outside [lo, hi] the crest went, mm (0 inside).
+        let out = (lo_mm - report.travel_min_mm)
+            .max(report.travel_max_mm - hi_mm)
+            .max(0.0);
+        max("weir_within_travel_mm", 0.0, out);
+    }
+    if let Some(n) = m.safe_state_within_periods {
+        max(
+            "safe_state_within_periods",
+            n as f64,
+            report.max_periods_to_safe_state as f64,
+        );
+    }
+    if let Some(limit) = m.itse_max_cm2_s2 {
+        max("true_itse_cm2_s2", limit, itse_cm2_s2);
+    }
+    v
+}
+
+/// The markdown of docs/faults.md's tables for these runs: every fault tried (how often its
+/// window was on and how often it acted) and every invariant (limit, value, held).
+pub fn markdown(runs: &[&crate::summary::Summary]) -> String {
+    let names: Vec<&str> = runs.iter().map(|s| s.scenario_file.as_str()).collect();
+    let mut out = format!(
+        "# Faults tried and what held\n\n\
+         Written by `tidebench check {} --faults-table docs/faults.md` (do not edit by hand; \
+         the fault model and the scenario format are in scenarios/README.md and \
+         bench-rig/src/faults). \"periods on\": control periods (h = 0.1 s) with the fault's \
+         window open; \"periods acted\": periods in which it changed something (a frame \
+         dropped, delayed, duplicated, reordered, replayed or frozen; a reading changed; steps \
+         lost; the drive held at the stop; the pump below rated flow). Both come from the \
+         recording's `fault_active` and `fault_effect` columns.\n\n",
+        names.join(" ")
+    );
+    out.push_str(
+        "| scenario | controller | fault | window (s) | periods on | periods acted | acted / on |\n|---|---|---|---|---:|---:|---:|\n",
+    );
+    for s in runs {
+        for c in &s.controllers {
+            let Some(f) = &c.run.faults else { continue };
+            for x in &f.faults {
+                let share = if x.active_periods > 0 {
+                    format!("{:.3}", x.effect_periods as f64 / x.active_periods as f64)
+                } else {
+                    "-".into()
+                };
+                out.push_str(&format!(
+                    "| {} | {} | {} | {}–{} | {} | {} | {share} |\n",
+                    s.scenario,
+                    c.run.name,
+                    x.label,
+                    x.start_s,
+                    x.end_s,
+                    x.active_periods,
+                    x.effect_periods
+                ));
+            }
+        }
+    }
+    out.push_str("\n| scenario | controller | what must hold | limit | value | held |\n|---|---|---|---:|---:|---|\n");
+    for s in runs {
+        for c in &s.controllers {
+            if c.run.faults.is_none() {
+                continue;
+            }
+            for v in &c.verdicts {
+                out.push_str(&format!(
+                    "| {} | {} | {} | {} | {} | {} |\n",
+                    s.scenario,
+                    c.run.name,
+                    v.check,
+                    v.limit,
+                    if v.value.abs() >= 1e4 || v.value.fract() == 0.0 {
+                        format!("{}", v.value)
+                    } else {
+                        format!("{:.4}", v.value)
+                    },
+                    if v.passed { "yes" } else { "**NO**" }
+                ));
+            }
+        }
+    }
+    out
+}
