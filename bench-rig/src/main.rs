@@ -604,7 +604,7 @@ fn main() -> ExitCode {
             });
             if let Some(path) = &faults_table {
                 let runs: Vec<&summary::Summary> = with_faults.iter().collect();
-                let md = bench_rig::faults::markdown(&runs);
+                let md = bench_rig::faults::markdown(&runs, &path.display().to_string());
                 print!("{md}");
                 if let Err(e) = std::fs::write(path, &md) {
                     eprintln!("error: {}: {e}", path.display());

@@ -772,6 +772,10 @@ restart_ramp_s = 5.0
     assert!(q[ramp.end + 1..].iter().all(|x| *x == rated));
     let f = r.summary.controllers[0].run.faults.as_ref().unwrap();
     assert_eq!(f.faults[0].effect_periods, 150);
+    assert_eq!(
+        f.faults[0].active_periods, 150,
+        "the restart ramp counts as on"
+    );
 }
 
 #[test]

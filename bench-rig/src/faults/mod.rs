@@ -298,14 +298,15 @@ pub fn verdicts(
 
 /// The markdown of docs/faults.md's tables for these runs: every fault tried (how often its
 /// window was on and how often it acted) and every invariant (limit, value, held).
-pub fn markdown(runs: &[&crate::summary::Summary]) -> String {
+/// `table_path` names the file in the command line the text gives for itself.
+pub fn markdown(runs: &[&crate::summary::Summary], table_path: &str) -> String {
     let names: Vec<&str> = runs.iter().map(|s| s.scenario_file.as_str()).collect();
     let mut out = format!(
         "# Faults tried and what held\n\n\
-         Written by `tidebench check {} --faults-table docs/faults.md` (do not edit by hand; \
+         Written by `tidebench check {} --faults-table {table_path}` (do not edit by hand; \
          the fault model and the scenario format are in scenarios/README.md and \
-         bench-rig/src/faults). \"periods on\": control periods (h = 0.1 s) with the fault's \
-         window open; \"periods acted\": periods in which it changed something (a frame \
+         bench-rig/src/faults). \"periods on\": control periods of the scenario with the fault's \
+         window open (for a pump trip, also while the pump ramps back); \"periods acted\": periods in which it changed something (a frame \
          dropped, delayed, duplicated, reordered, replayed or frozen; a reading changed; steps \
          lost; the drive held at the stop; the pump below rated flow). Both come from the \
          recording's `fault_active` and `fault_effect` columns.\n\n",

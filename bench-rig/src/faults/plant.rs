@@ -139,7 +139,7 @@ impl<P: PlantLink> PlantLink for FaultyPlant<P> {
         self.active = self
             .faults
             .iter()
-            .filter(|f| f.active(k))
+            .filter(|f| f.on_or_recovering(k))
             .fold(0, |m, f| m | f.bit());
         self.effect = 0;
     }

@@ -203,6 +203,17 @@ impl Fault {
     pub fn active(&self, k: u64) -> bool {
         self.start_k <= k && k < self.end_k
     }
+    /// Whether the fault is on or still recovering (a tripped pump ramping back up) in period
+    /// `k`: the recording's `fault_active` bit.
+    #[inline]
+    pub fn on_or_recovering(&self, k: u64) -> bool {
+        match self.kind {
+            FaultKind::PumpTrip {
+                restart_ramp_periods,
+            } => self.start_k <= k && k < self.end_k + restart_ramp_periods,
+            _ => self.active(k),
+        }
+    }
     #[inline]
     pub fn bit(&self) -> u32 {
         1 << self.index
@@ -405,9 +416,10 @@ pub fn compile(
                     ),
                 ))
             }
-            None => return Err(err(
-                f.target.span(),
-                format!(
+            None => {
+                return Err(err(
+                    f.target.span(),
+                    format!(
                     "field `target`: expected a sensor of the model (one of: {}), found `{tgt}`",
                     sensors
                         .iter()
@@ -415,7 +427,8 @@ pub fn compile(
                         .collect::<Vec<_>>()
                         .join(", ")
                 ),
-            )),
+                ))
+            }
         }
     } else if DRIVE.contains(&kind) {
         if tgt != "drive" {
