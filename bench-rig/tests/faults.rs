@@ -674,11 +674,10 @@ missed_steps_per_period = 5
 "#,
     );
     let c = r.cols("i-PI");
-    let (u, rotor) = (
-        c.get("u_steps").unwrap(),
-        c.get("true_rotor_position_steps").unwrap(),
-    );
+    let u = c.get("u_steps").unwrap();
     let w = window(&c, 20.0, 40.0);
+    // The layer's count is what the recorded commands imply (the drive's side of it is pinned on
+    // an ideal drive by stall_and_missed_steps_lose_steps_for_good_on_an_ideal_drive).
     let mut lost = 0.0;
     for k in w.clone() {
         let d = u[k] - u[k - 1];
