@@ -7,22 +7,34 @@ use bench_rig::scenario;
 use bench_rig::summary::plant_for;
 use bench_rig::transport::{InProcessController, InProcessPlant};
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 struct Counting;
 static ALLOCS: AtomicU64 = AtomicU64::new(0);
 
+thread_local! {
+    /// Only the loop's own thread is counted (the test harness allocates on its threads).
+    static WATCHED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if WATCHED.with(|w| w.get()) {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         System.alloc(l)
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         System.dealloc(p, l)
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         System.realloc(p, l, n)
     }
 }
@@ -47,6 +59,13 @@ impl RowSink for Tally {
 
 #[test]
 fn the_fault_layer_does_not_allocate_per_period() {
+    // The counter sees an allocation on the watched thread.
+    let before = ALLOCS.load(Ordering::SeqCst);
+    WATCHED.with(|w| w.set(true));
+    let v = std::hint::black_box(vec![1u8; 16]);
+    WATCHED.with(|w| w.set(false));
+    assert_eq!(ALLOCS.load(Ordering::SeqCst) - before, 1);
+    drop(v);
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
     for name in ["faults-link", "faults-sensor", "faults-actuator"] {
         let sc = scenario::load(&repo.join(format!("scenarios/{name}.toml"))).unwrap();
@@ -68,6 +87,7 @@ fn the_fault_layer_does_not_allocate_per_period() {
             let mut truth = vec![0.0; plant.truth_channels().len()];
             let mut sink = Tally { rows: 0, acted: 0 };
             let before = ALLOCS.load(Ordering::SeqCst);
+            WATCHED.with(|w| w.set(true));
             let end = run_loop(
                 &p.spec,
                 &p.reference,
@@ -79,6 +99,7 @@ fn the_fault_layer_does_not_allocate_per_period() {
                 &mut truth,
             )
             .unwrap();
+            WATCHED.with(|w| w.set(false));
             let n = ALLOCS.load(Ordering::SeqCst) - before;
             assert_eq!(end.periods_run, p.spec.periods, "{name} / {}", spec.name);
             assert_eq!(n, 0, "{name} / {}: {n} allocations in the loop", spec.name);
