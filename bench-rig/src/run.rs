@@ -7,7 +7,7 @@
 //! the loop; the recording goes through a buffered writer.
 
 use crate::laws::{build_controller, build_reference, AnyReference};
-use crate::recording::Recorder;
+use crate::recording::{Recorder, RecorderOptions};
 use crate::scenario::{ControllerSpec, Scenario};
 use crate::transport::{
     ControllerLink, InProcessController, InProcessPlant, PlantLink, SensorFrame,
@@ -266,10 +266,13 @@ impl Scoring {
         let h = Seconds(*sc.file.scenario.control_period_s.get_ref());
         let file_name = recording_file_name(controller_name);
         let path = out_dir.join(&file_name);
-        let rec = Recorder::create(&path, plant).map_err(|source| RunError::Recording {
-            path: path.display().to_string(),
-            source,
-        })?;
+        let rec =
+            Recorder::create(&path, plant, RecorderOptions::for_period(h)).map_err(|source| {
+                RunError::Recording {
+                    path: path.display().to_string(),
+                    source,
+                }
+            })?;
         let transient = Seconds(sc.transient_s());
         Ok(Scoring {
             rec,

@@ -265,7 +265,7 @@ pub fn run_scenario_with(
     only: Option<&[String]>,
     runner: &mut Runner<'_>,
 ) -> Result<Summary, BenchError> {
-    std::fs::create_dir_all(out_dir).map_err(|source| BenchError::Io {
+    crate::recording::check_writable(out_dir).map_err(|source| BenchError::Io {
         path: out_dir.display().to_string(),
         source,
     })?;

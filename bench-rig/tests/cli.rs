@@ -43,7 +43,8 @@ fn run_without_arguments_uses_the_embedded_paper_sinusoid_and_writes_summary_and
     for c in summary["controllers"].as_array().unwrap() {
         let rec = out.join(c["recording"].as_str().unwrap());
         let lines = std::fs::read_to_string(&rec).unwrap().lines().count();
-        assert_eq!(lines, 1 + 14_400, "{}", rec.display());
+        // Header, one row per period, the end-of-run marker.
+        assert_eq!(lines, 1 + 14_400 + 1, "{}", rec.display());
         assert!(c["real_time_factor"].as_f64().unwrap() > 1.0);
     }
 }

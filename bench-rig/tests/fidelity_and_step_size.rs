@@ -36,6 +36,7 @@ fn column(path: &Path, name: &str) -> Vec<f64> {
         .position(|h| *h == name)
         .unwrap_or_else(|| panic!("no column {name} in {header:?}"));
     lines
+        .filter(|l| !l.starts_with('#'))
         .map(|l| l.split(',').nth(i).unwrap().parse().unwrap())
         .collect()
 }

@@ -281,7 +281,7 @@ fn malformed_commands_into_the_plant_are_counted_and_never_applied() {
     let iu = header.iter().position(|h| *h == "u_steps").unwrap();
     let target = held.unwrap();
     let mut rows = 0;
-    for l in lines {
+    for l in lines.filter(|l| !l.starts_with('#')) {
         let u: i64 = l.split(',').nth(iu).unwrap().parse().unwrap();
         assert_eq!(
             u, target,

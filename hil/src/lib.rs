@@ -11,7 +11,9 @@
 //! - [`FrameIn`]: decoding wire frames from samples with counted, logged drops;
 //! - [`MonoClock`]: the monotonic nanosecond clock both sides stamp frames with;
 //! - [`ChildGuard`]: a child process that is killed and reaped on drop (no orphans);
-//! - [`latency`]: HdrHistogram summaries and interval logs.
+//! - [`latency`]: HdrHistogram summaries and interval logs;
+//! - [`watchdog`]: the plant's command watchdog and safe state (a state machine counted in
+//!   control periods, no clock).
 //!
 //! Zenoh allocates internally when it sends and receives (each `put` builds a `ZBytes`, each
 //! received sample is a fresh buffer): the callers preallocate their own frame buffers, but the
@@ -19,6 +21,7 @@
 
 pub mod config;
 pub mod latency;
+pub mod watchdog;
 
 pub use zenoh;
 

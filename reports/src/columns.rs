@@ -1,4 +1,5 @@
 //! Reads a recording CSV back as named columns of numbers (non-numeric cells become NaN).
+//! Lines starting with `#` (the recorder's end-of-run marker) are not data and are skipped.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -41,7 +42,7 @@ impl Columns {
         let names: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
         let mut data = vec![Vec::new(); names.len()];
         for (i, line) in lines.enumerate() {
-            if line.trim().is_empty() {
+            if line.trim().is_empty() || line.starts_with('#') {
                 continue;
             }
             let cells: Vec<&str> = line.split(',').collect();
@@ -96,6 +97,12 @@ mod tests {
         assert_eq!(c.get("y_cm").unwrap(), &[1.5, 2.5]);
         assert!(c.get("health").unwrap()[0].is_nan());
         assert!(c.get("nope").is_none());
+    }
+
+    #[test]
+    fn the_end_marker_is_not_a_row() {
+        let c = Columns::parse("t_s,y_cm\n0,1.5\n# end rows=1 last_t_s=0 digest=0\n", "x").unwrap();
+        assert_eq!(c.rows(), 1);
     }
 
     #[test]

@@ -4,8 +4,16 @@
 //! `<prefix>/command` (express, real-time priority, blocking congestion control, echoing
 //! `sent_ns`), publishes its Status on `<prefix>/status` every second and when it stops, and
 //! declares the liveliness token `<prefix>/alive/controller`. It stops after answering the final
-//! sample, or when the plant's token `<prefix>/alive/plant` disappears. It connects to
-//! `tcp/127.0.0.1:<port>` unless a Zenoh config file says otherwise (docs/hil.md).
+//! sample. It connects to `tcp/127.0.0.1:<port>` unless a Zenoh config file says otherwise
+//! (docs/hil.md).
+//!
+//! Peer loss: when the plant's token `<prefix>/alive/plant` disappears, or no sample has come for
+//! `--watchdog-periods` control periods, the Status says `peer_missing` (published at once); the
+//! law keeps its state and its last valid output (it answers nothing without samples, and an
+//! invalid sample is answered with the held output, flagged `holding`). It waits up to
+//! `--plant-lost-timeout-s` for a plant to return: a restarted plant begins with a reset sample,
+//! which restarts the sequence bookkeeping and the law bumplessly. A controller that joins a
+//! stream mid-run (it was restarted itself) starts its law from the sample's `applied_steps`.
 //!
 //! `--pong` (hidden) turns it into the bare echo of `tidebench latency`: every payload on
 //! `<prefix>/latency/ping` is published back on `<prefix>/latency/pong`, nothing else.
@@ -47,6 +55,12 @@ struct Args {
     /// Give up when no plant has appeared after this long.
     #[arg(long, default_value_t = 30.0)]
     startup_timeout_s: f64,
+    /// Control periods without a sample before the plant counts as missing (status only).
+    #[arg(long, default_value_t = 10)]
+    watchdog_periods: u32,
+    /// How long to wait for a lost plant to come back before stopping.
+    #[arg(long, default_value_t = 10.0)]
+    plant_lost_timeout_s: f64,
     /// Bare echo for `tidebench latency`.
     #[arg(long, hide = true)]
     pong: bool,
@@ -60,6 +74,8 @@ struct Counters {
     gaps: AtomicU64,
     last_seq: AtomicU64,
     answered: AtomicU64,
+    /// Monotonic ns of the newest sample (0: none yet).
+    last_sample_ns: AtomicU64,
 }
 
 fn main() -> std::process::ExitCode {
@@ -122,6 +138,7 @@ fn run() -> Result<()> {
         gaps: AtomicU64::new(0),
         last_seq: AtomicU64::new(0),
         answered: AtomicU64::new(0),
+        last_sample_ns: AtomicU64::new(0),
     });
     struct State<C> {
         ctrl: C,
@@ -149,10 +166,14 @@ fn run() -> Result<()> {
             // A reset sample (re)starts the stream: sequence numbers begin again at it. A
             // repeat of the last reset sample (same seq and send time: a resend or a
             // duplicate) is not a restart, and the tracker then drops it as a duplicate.
-            if s.reset && st.last_reset != Some((s.seq, s.sent_ns)) {
+            let restart = s.reset && st.last_reset != Some((s.seq, s.sent_ns));
+            if restart {
                 st.last_reset = Some((s.seq, s.sent_ns));
                 st.tracker.reset(s.seq);
             }
+            // Joining a stream mid-run (this controller was restarted): start the law from the
+            // command the plant applies now, as a reset sample would.
+            let joining = !s.reset && st.tracker.newest().is_none();
             match st.tracker.observe(s.seq) {
                 SeqClass::InOrder => {}
                 SeqClass::Gap { missing } => {
@@ -172,7 +193,14 @@ fn run() -> Result<()> {
                 }
             }
             c2.last_seq.store(s.seq, Ordering::Relaxed);
-            if s.reset {
+            c2.last_sample_ns.store(clock.now_ns(), Ordering::Relaxed);
+            if s.reset || joining {
+                if joining {
+                    eprintln!(
+                        "controller: joining the stream at seq {} (applied {} steps)",
+                        s.seq, s.applied_steps
+                    );
+                }
                 st.ctrl.reset(Steps(s.applied_steps), s.y_cm);
             }
             let y = if s.sample_invalid { f64::NAN } else { s.y_cm };
@@ -252,8 +280,13 @@ fn run() -> Result<()> {
         st.encode(&mut b);
         let _ = status_pub.put(&b[..]).wait();
     };
+    let h_ns = (sc.file.scenario.control_period_s.get_ref() * 1e9) as u64;
+    let sample_timeout_ns = h_ns.saturating_mul(a.watchdog_periods.max(1) as u64);
     let started = Instant::now();
     let mut plant_seen = false;
+    // Since when the plant is missing (token gone), if it is.
+    let mut lost_since: Option<Instant> = None;
+    let mut quiet = false;
     let mut next_status = Instant::now();
     loop {
         if done.load(Ordering::Acquire) {
@@ -262,15 +295,45 @@ fn run() -> Result<()> {
         }
         while let Ok(Some(s)) = plant_alive.try_recv() {
             match s.kind() {
-                SampleKind::Put => plant_seen = true,
+                SampleKind::Put => {
+                    if lost_since.take().is_some() {
+                        eprintln!("controller: a plant is back");
+                    }
+                    plant_seen = true;
+                }
                 SampleKind::Delete => {
-                    if plant_seen {
-                        eprintln!("controller: the plant's liveliness token is gone, stopping");
+                    if plant_seen && lost_since.is_none() {
+                        eprintln!(
+                            "controller: the plant's liveliness token is gone; holding, waiting \
+                             up to {} s for it to return",
+                            a.plant_lost_timeout_s
+                        );
+                        lost_since = Some(Instant::now());
                         send_status(true);
-                        return Ok(());
                     }
                 }
             }
+        }
+        if let Some(t) = lost_since {
+            if t.elapsed().as_secs_f64() > a.plant_lost_timeout_s {
+                eprintln!("controller: the plant did not return, stopping");
+                send_status(true);
+                return Ok(());
+            }
+        }
+        let last = counters.last_sample_ns.load(Ordering::Relaxed);
+        let silent = last != 0 && clock.now_ns().saturating_sub(last) > sample_timeout_ns;
+        if silent != quiet {
+            quiet = silent;
+            eprintln!(
+                "controller: {}",
+                if silent {
+                    "no sample for the watchdog's periods: plant missing"
+                } else {
+                    "samples again"
+                }
+            );
+            send_status(silent || lost_since.is_some());
         }
         if !plant_seen && started.elapsed().as_secs_f64() > a.startup_timeout_s {
             anyhow::bail!(
@@ -280,7 +343,7 @@ fn run() -> Result<()> {
             );
         }
         if Instant::now() >= next_status {
-            send_status(!plant_seen);
+            send_status(!plant_seen || lost_since.is_some() || quiet);
             next_status += Duration::from_secs(1);
         }
         std::thread::sleep(Duration::from_millis(20));

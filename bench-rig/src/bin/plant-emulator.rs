@@ -11,8 +11,20 @@
 //! starts) and otherwise holds the last one, counting deadline misses, late commands and tick
 //! jitter. Exit codes: 0 run ended (any outcome, reported to the bench), 2 bad input, 4 a peer is
 //! missing at start-up.
+//!
+//! Watchdog (real time): after `--watchdog-periods` periods in a row without a valid command, or
+//! at once when the controller's liveliness token `<prefix>/alive/controller` goes, the drive
+//! enters its safe state (`--safe-state hold` keeps the last command, `--safe-state move` drives
+//! the crest to `--safe-travel-mm`), says so on `<prefix>/status` (Status, source plant:
+//! `watchdog_tripped`, `safe_state`, `peer_missing`; on every change and once a second), and
+//! stays there until a valid command answers a sample again, from the same controller or a
+//! restarted one (its token back, the command-sequence bookkeeping starts afresh). The state
+//! machine is documented in `hil::watchdog`. `--recording FILE` writes the plant's own recording
+//! with a `watchdog` column (`live`, `held`, `tripped`) per period, flushed once a second of run
+//! time and closed with the end marker (bench_rig::recording).
 
 use anyhow::{Context, Result};
+use bench_rig::recording::{FlagColumn, Recorder, RecorderOptions};
 use bench_rig::run::{prepare, run_loop, Lockstep, Pacer, Row, RowSink};
 use bench_rig::scenario::{self, FidelitySpec};
 use bench_rig::summary::plant_for;
@@ -22,6 +34,7 @@ use bench_rig::transport::{
 use clap::{Parser, ValueEnum};
 use controller::ControlOutput;
 use hil::latency::{DeadlineStats, LatencyHist};
+use hil::watchdog::{SafeAction, Watchdog, WatchdogConfig, WATCHDOG_LABELS};
 use hil::zenoh::handlers::FifoChannel;
 use hil::zenoh::pubsub::{Publisher, Subscriber};
 use hil::zenoh::qos::{CongestionControl, Priority};
@@ -33,12 +46,20 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
-use wire::{Command, Seconds, SensorSample, SeqTracker, Status};
+use wire::{Command, Seconds, SensorSample, SeqTracker, Source, Status, Steps};
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum, Debug)]
 enum Mode {
     Lockstep,
     Realtime,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum, Debug)]
+enum SafeStateArg {
+    /// Keep the last applied command.
+    Hold,
+    /// Drive the crest to `--safe-travel-mm`.
+    Move,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -85,6 +106,18 @@ struct Args {
     /// Do not wait for a bench (run standalone; records go nowhere).
     #[arg(long)]
     no_bench: bool,
+    /// Real time: control periods in a row without a valid command before the safe state.
+    #[arg(long, default_value_t = 10)]
+    watchdog_periods: u32,
+    /// Real time: what the drive does when the watchdog trips.
+    #[arg(long, value_enum, default_value = "hold")]
+    safe_state: SafeStateArg,
+    /// With `--safe-state move`: the crest travel to move to, mm above the screw's lower end.
+    #[arg(long)]
+    safe_travel_mm: Option<f64>,
+    /// Also write the plant's own recording (with a `watchdog` column) to this file.
+    #[arg(long)]
+    recording: Option<PathBuf>,
 }
 
 /// The real-time pacer: period k is due at `t0 + k h`; it sleeps until then and notes when the
@@ -156,6 +189,22 @@ struct ZenohController<'s> {
     unexpected: u64,
     controller_status: Option<Status>,
     status_sub: Subscriber<hil::zenoh::handlers::FifoChannelHandler<Sample>>,
+    /// Real time only: the command watchdog and what it needs.
+    watch: Watch<'s>,
+}
+
+/// The watchdog's side of the link: the state machine, the controller's liveliness, the status
+/// publisher and the flag each recorded row carries.
+struct Watch<'s> {
+    dog: Watchdog,
+    alive: Subscriber<hil::zenoh::handlers::FifoChannelHandler<Sample>>,
+    status_pub: Publisher<'s>,
+    status_seq: u64,
+    /// Periods between two periodic status frames (about one second).
+    status_every: u64,
+    /// (code, peer present) last published.
+    published: Option<(u8, bool)>,
+    flag: Rc<Cell<u8>>,
 }
 
 impl ZenohController<'_> {
@@ -186,6 +235,68 @@ impl ZenohController<'_> {
                 c.answers_seq
             ));
             None
+        }
+    }
+
+    /// The controller's liveliness: a token gone trips the watchdog; a token back starts the
+    /// command-sequence bookkeeping afresh (a restarted controller counts from 0 again).
+    fn poll_peer(&mut self) {
+        while let Ok(Some(s)) = self.watch.alive.try_recv() {
+            match s.kind() {
+                hil::zenoh::sample::SampleKind::Delete => {
+                    if self.watch.dog.peer_present() {
+                        eprintln!("plant-emulator: the controller's liveliness token is gone");
+                    }
+                    self.watch.dog.peer_lost();
+                }
+                hil::zenoh::sample::SampleKind::Put => {
+                    if !self.watch.dog.peer_present() {
+                        eprintln!("plant-emulator: a controller is back");
+                        self.tracker = SeqTracker::joining();
+                    }
+                    self.watch.dog.peer_back();
+                }
+            }
+        }
+    }
+
+    /// Publishes the plant's Status when the watchdog state changed, and every `status_every`
+    /// periods.
+    fn publish_status(&mut self, seq: u64) {
+        let w = &mut self.watch;
+        let now = (w.dog.code(), w.dog.peer_present());
+        if w.published == Some(now) && seq % w.status_every != 0 {
+            return;
+        }
+        if w.published.is_some_and(|p| p != now) {
+            eprintln!(
+                "plant-emulator: watchdog {} at seq {seq} (peer {})",
+                WATCHDOG_LABELS[now.0 as usize],
+                if now.1 { "present" } else { "missing" }
+            );
+        }
+        w.published = Some(now);
+        let c = self.tracker.counters();
+        let sat = |v: u64| v.min(u32::MAX as u64) as u32;
+        let st = Status {
+            watchdog_tripped: w.dog.tripped(),
+            safe_state: w.dog.tripped(),
+            peer_missing: !w.dog.peer_present(),
+            fault_injected: false,
+            source: Source::Plant,
+            seq: w.status_seq,
+            sent_ns: self.clock.now_ns(),
+            last_seq_seen: self.tracker.newest().unwrap_or(0),
+            malformed: sat(self.frames.count()),
+            stale: sat(c.stale + c.duplicates + c.reordered),
+            late: sat(self.deadlines.late_commands),
+            gaps: sat(c.gap_events),
+        };
+        w.status_seq += 1;
+        let mut b = [0u8; Status::LEN];
+        st.encode(&mut b);
+        if let Err(e) = w.status_pub.put(&b[..]).wait() {
+            eprintln!("plant-emulator: status publish failed: {e}");
         }
     }
 
@@ -281,6 +392,7 @@ impl ControllerLink for ZenohController<'_> {
                 }
             }
             Mode::Realtime => {
+                self.poll_peer();
                 let (due, started) = self.tick.get();
                 let deadline_ns = due + (self.h_ns as f64 * self.deadline_fraction) as u64;
                 let deadline = self.clock.instant_at(deadline_ns);
@@ -293,21 +405,39 @@ impl ControllerLink for ZenohController<'_> {
                 }
                 self.deadlines
                     .period(started.saturating_sub(due), got.is_some());
+                self.watch.dog.period(got.is_some());
+                self.watch.flag.set(self.watch.dog.code());
+                self.publish_status(frame.seq);
                 match got {
                     Some(c) => c,
                     None => {
-                        // Hold the last command (or the one applied at the start).
+                        // Hold the last command (or the one applied at the start); once the
+                        // watchdog has tripped, its safe action decides.
                         let held = self.last.unwrap_or(ControlOutput {
-                            u: wire::Steps(self.applied),
+                            u: Steps(self.applied),
                             u_unlimited: self.applied as f64,
                             saturated: false,
                             sample_valid: false,
                             f_hat_cm_per_s: 0.0,
                             dy_hat_cm_per_s: 0.0,
                         });
+                        let output = if self.watch.dog.tripped() {
+                            let u = self.watch.dog.target(None, Steps(self.applied));
+                            self.applied = u.0;
+                            ControlOutput {
+                                u,
+                                u_unlimited: u.0 as f64,
+                                saturated: false,
+                                sample_valid: false,
+                                f_hat_cm_per_s: 0.0,
+                                dy_hat_cm_per_s: 0.0,
+                            }
+                        } else {
+                            held
+                        };
                         return Ok(CommandFrame {
                             seq_echo: frame.seq,
-                            output: held,
+                            output,
                         });
                     }
                 }
@@ -324,14 +454,21 @@ impl ControllerLink for ZenohController<'_> {
 }
 
 /// Publishes each period's record for the bench (reliable, blocking: records are never dropped).
+/// With `--recording`, each row also goes to the plant's own recording with the watchdog flag.
 struct RecordSink<'s> {
     publisher: Publisher<'s>,
     buf: Vec<u8>,
+    recorder: Option<Recorder>,
+    flag: Rc<Cell<u8>>,
 }
 
 impl RowSink for RecordSink<'_> {
     type Error = String;
     fn row(&mut self, row: &Row<'_>) -> Result<(), String> {
+        if let Some(r) = self.recorder.as_mut() {
+            r.record(row, self.flag.get())
+                .map_err(|e| format!("plant recording: {e}"))?;
+        }
         record::encode_row(row, &mut self.buf);
         self.publisher
             .put(&self.buf[..])
@@ -365,6 +502,48 @@ fn run() -> Result<ExitCode> {
         anyhow::ensure!(d > 0.0 && d.is_finite(), "--duration-s must be positive");
         p.spec.periods = (d / p.spec.h.s()).round() as u64;
     }
+    anyhow::ensure!(
+        a.watchdog_periods >= 1,
+        "--watchdog-periods must be at least 1"
+    );
+    let action = match (a.safe_state, a.safe_travel_mm) {
+        (SafeStateArg::Hold, None) => SafeAction::Hold,
+        (SafeStateArg::Hold, Some(_)) => {
+            anyhow::bail!("--safe-travel-mm goes with --safe-state move")
+        }
+        (SafeStateArg::Move, None) => anyhow::bail!("--safe-state move needs --safe-travel-mm"),
+        (SafeStateArg::Move, Some(mm)) => {
+            let (lo, hi) = plant.travel_limits();
+            let steps = (mm * plant.steps_per_mm()).round();
+            anyhow::ensure!(
+                mm.is_finite() && steps >= lo.0 as f64 && steps <= hi.0 as f64,
+                "--safe-travel-mm {mm}: outside the crest travel {:.1} to {:.1} mm",
+                lo.0 as f64 / plant.steps_per_mm(),
+                hi.0 as f64 / plant.steps_per_mm()
+            );
+            SafeAction::MoveTo(Steps(steps as i64))
+        }
+    };
+    let flag = Rc::new(Cell::new(0u8));
+    // The plant's own recording, created before anything connects: an unwritable path is an
+    // error before the run.
+    let recorder = match &a.recording {
+        Some(path) => Some(
+            Recorder::create(
+                path,
+                &plant,
+                RecorderOptions {
+                    flag_column: Some(FlagColumn {
+                        name: "watchdog",
+                        labels: WATCHDOG_LABELS,
+                    }),
+                    ..RecorderOptions::for_period(p.spec.h)
+                },
+            )
+            .with_context(|| format!("recording {}", path.display()))?,
+        ),
+        None => None,
+    };
     let keys = Keys::new(&a.prefix);
     let cfg = hil::config::choose(a.zenoh_config.as_deref(), hil::config::Role::Listen, a.port)?;
     let session = hil::open(cfg)?;
@@ -385,6 +564,16 @@ fn run() -> Result<ExitCode> {
     let status_sub = session
         .declare_subscriber(keys.status.clone())
         .with(FifoChannel::new(256))
+        .wait()
+        .map_err(hil::HilError::zenoh)?;
+    let status_pub = session
+        .declare_publisher(keys.status.clone())
+        .wait()
+        .map_err(hil::HilError::zenoh)?;
+    let controller_alive = session
+        .liveliness()
+        .declare_subscriber(keys.alive_controller.clone())
+        .with(FifoChannel::new(64))
         .wait()
         .map_err(hil::HilError::zenoh)?;
     let _token = session
@@ -438,11 +627,25 @@ fn run() -> Result<ExitCode> {
         unexpected: 0,
         controller_status: None,
         status_sub,
+        watch: Watch {
+            dog: Watchdog::new(WatchdogConfig {
+                timeout_periods: a.watchdog_periods,
+                action,
+            }),
+            alive: controller_alive,
+            status_pub,
+            status_seq: 0,
+            status_every: ((1.0 / p.spec.h.s()).round() as u64).max(1),
+            published: None,
+            flag: flag.clone(),
+        },
     };
     let (ns, nt) = (plant.sensors().len(), plant.truth_channels().len());
     let mut sink = RecordSink {
         publisher: records,
         buf: vec![0; record::len(ns, nt)],
+        recorder,
+        flag,
     };
     let mut pacer = match a.mode {
         Mode::Lockstep => AnyPacer::Lockstep(Lockstep),
@@ -507,6 +710,24 @@ fn run() -> Result<ExitCode> {
         stats["max_consecutive_deadline_misses"] = d.max_consecutive_misses.into();
         stats["deadline_after_period_start_s"] = (p.spec.h.s() * a.deadline_fraction).into();
         stats["tick_jitter"] = serde_json::to_value(d.jitter.summary()).unwrap_or_default();
+    }
+    if a.mode == Mode::Realtime {
+        let w = &link.watch.dog;
+        stats["watchdog"] = serde_json::json!({
+            "timeout_periods": w.config().timeout_periods,
+            "safe_state": match w.config().action {
+                SafeAction::Hold => serde_json::json!("hold"),
+                SafeAction::MoveTo(s) => serde_json::json!({ "move_to_steps": s.0 }),
+            },
+            "trips": w.trips(),
+            "recoveries": w.recoveries(),
+        });
+    }
+    if let Some(r) = sink.recorder.take() {
+        match r.finish() {
+            Ok(d) => stats["plant_recording_digest"] = format!("{d:016x}").into(),
+            Err(e) => eprintln!("plant-emulator: error: plant recording: {e}"),
+        }
     }
     if let Some(st) = link.controller_status {
         stats["controller_status"] = serde_json::json!({

@@ -1,0 +1,233 @@
+//! Reading a recording back to tell a complete run from one that was cut short.
+//!
+//! A recording that [`super::Recorder::finish`] closed ends with the marker line
+//! `# end rows=<n> last_t_s=<t> digest=<hex>`. [`check`] reads a file, checks that every complete
+//! data row has as many cells as the header and a numeric `t_s`, and reports either
+//! [`Ending::Complete`] (marker present, its row count and digest agree with the rows above it)
+//! or [`Ending::Truncated`] (no marker: a killed process or a failed disk), with the last row
+//! that made it and whether a partial line follows it.
+
+use super::{END_MARKER, FNV_OFFSET, FNV_PRIME};
+use std::path::Path;
+
+/// How a recording ends.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Ending {
+    /// The run finished: the marker is there and agrees with the rows.
+    Complete {
+        rows: u64,
+        last_t_s: Option<f64>,
+        digest: String,
+    },
+    /// No end marker: the recording stops after `rows` complete rows (the last at `last_t_s`);
+    /// `partial_line` is a half-written row after them (ignored).
+    Truncated {
+        rows: u64,
+        last_t_s: Option<f64>,
+        partial_line: bool,
+    },
+}
+
+impl std::fmt::Display for Ending {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let t = |t: &Option<f64>| match t {
+            Some(t) => format!("t={t} s"),
+            None => "no row".to_string(),
+        };
+        match self {
+            Ending::Complete {
+                rows,
+                last_t_s,
+                digest,
+            } => write!(
+                f,
+                "complete: {rows} rows, last at {}, digest {digest}",
+                t(last_t_s)
+            ),
+            Ending::Truncated {
+                rows,
+                last_t_s,
+                partial_line,
+            } => write!(
+                f,
+                "truncated after row {rows} at {} (no end marker{})",
+                t(last_t_s),
+                if *partial_line {
+                    "; a partial row after it is ignored"
+                } else {
+                    ""
+                }
+            ),
+        }
+    }
+}
+
+/// Why a recording cannot be read back.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadbackError {
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}:{line}: {detail}")]
+    Bad {
+        path: String,
+        line: usize,
+        detail: String,
+    },
+}
+
+/// Reads the recording at `path` and says how it ends; see the module doc.
+pub fn check(path: &Path) -> Result<Ending, ReadbackError> {
+    let bytes = std::fs::read(path).map_err(|source| ReadbackError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    check_bytes(&bytes, &path.display().to_string())
+}
+
+/// [`check`] on bytes already read; `origin` names them in errors.
+pub fn check_bytes(bytes: &[u8], origin: &str) -> Result<Ending, ReadbackError> {
+    let bad = |line: usize, detail: String| ReadbackError::Bad {
+        path: origin.to_string(),
+        line,
+        detail,
+    };
+    // Only complete lines (ending in '\n') count; what follows the last newline is partial.
+    let (complete, partial) = match bytes.iter().rposition(|&b| b == b'\n') {
+        Some(i) => (&bytes[..=i], &bytes[i + 1..]),
+        None => (&bytes[..0], bytes),
+    };
+    let text = std::str::from_utf8(complete).map_err(|e| bad(0, format!("not UTF-8: {e}")))?;
+    let mut lines = text.split_inclusive('\n');
+    let Some(header) = lines.next() else {
+        return Err(bad(1, "no complete header line".into()));
+    };
+    let width = header.trim_end().split(',').count();
+    if !header.starts_with("t_s,") {
+        return Err(bad(1, "the header does not start with `t_s`".into()));
+    }
+    let mut rows = 0u64;
+    let mut last_t_s = None;
+    let mut digest = FNV_OFFSET;
+    for (i, line) in lines.enumerate() {
+        let n = i + 2;
+        if let Some(rest) = line.strip_prefix(END_MARKER) {
+            let field = |k: &str| {
+                rest.split_whitespace()
+                    .find_map(|kv| kv.strip_prefix(k).and_then(|v| v.strip_prefix('=')))
+            };
+            let said: u64 = field("rows")
+                .and_then(|v| v.parse().ok())
+                .ok_or_else(|| bad(n, "end marker without rows=".into()))?;
+            let said_digest = field("digest")
+                .ok_or_else(|| bad(n, "end marker without digest=".into()))?
+                .to_string();
+            if said != rows {
+                return Err(bad(
+                    n,
+                    format!("end marker says {said} rows, the file has {rows}"),
+                ));
+            }
+            if said_digest != format!("{digest:016x}") {
+                return Err(bad(
+                    n,
+                    format!("end marker digest {said_digest}, the rows give {digest:016x}"),
+                ));
+            }
+            if n < text.lines().count() || !partial.is_empty() {
+                return Err(bad(n, "lines after the end marker".into()));
+            }
+            return Ok(Ending::Complete {
+                rows,
+                last_t_s,
+                digest: said_digest,
+            });
+        }
+        let cells: Vec<&str> = line.trim_end().split(',').collect();
+        if cells.len() != width {
+            return Err(bad(
+                n,
+                format!("{} cells, the header has {width}", cells.len()),
+            ));
+        }
+        let t: f64 = cells[0]
+            .parse()
+            .map_err(|_| bad(n, format!("t_s `{}` is not a number", cells[0])))?;
+        for b in line.as_bytes() {
+            digest ^= *b as u64;
+            digest = digest.wrapping_mul(FNV_PRIME);
+        }
+        rows += 1;
+        last_t_s = Some(t);
+    }
+    Ok(Ending::Truncated {
+        rows,
+        last_t_s,
+        partial_line: !partial.is_empty(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fnv(s: &str) -> String {
+        let mut d = FNV_OFFSET;
+        for b in s.as_bytes() {
+            d ^= *b as u64;
+            d = d.wrapping_mul(FNV_PRIME);
+        }
+        format!("{d:016x}")
+    }
+
+    #[test]
+    fn a_marked_recording_is_complete_and_its_digest_is_checked() {
+        let rows = "0,0\n0.1,1\n";
+        let good = format!(
+            "t_s,seq\n{rows}# end rows=2 last_t_s=0.1 digest={}\n",
+            fnv(rows)
+        );
+        assert_eq!(
+            check_bytes(good.as_bytes(), "r").unwrap(),
+            Ending::Complete {
+                rows: 2,
+                last_t_s: Some(0.1),
+                digest: fnv(rows)
+            }
+        );
+        let tampered = good.replace("0.1,1", "0.1,2");
+        let e = check_bytes(tampered.as_bytes(), "r").unwrap_err();
+        assert!(e.to_string().contains("digest"), "{e}");
+        let short = format!(
+            "t_s,seq\n0,0\n# end rows=2 last_t_s=0.1 digest={}\n",
+            fnv(rows)
+        );
+        assert!(check_bytes(short.as_bytes(), "r").is_err());
+    }
+
+    #[test]
+    fn a_recording_without_marker_is_truncated_after_its_last_complete_row() {
+        let e = check_bytes(b"t_s,seq\n0,0\n0.1,1\n0.2,", "r").unwrap();
+        assert_eq!(
+            e,
+            Ending::Truncated {
+                rows: 2,
+                last_t_s: Some(0.1),
+                partial_line: true
+            }
+        );
+        assert_eq!(
+            e.to_string(),
+            "truncated after row 2 at t=0.1 s (no end marker; a partial row after it is ignored)"
+        );
+    }
+
+    #[test]
+    fn a_ragged_complete_row_is_an_error_naming_its_line() {
+        let e = check_bytes(b"t_s,seq\n0,0\n0.1\n", "rec.csv").unwrap_err();
+        assert_eq!(e.to_string(), "rec.csv:3: 1 cells, the header has 2");
+    }
+}
