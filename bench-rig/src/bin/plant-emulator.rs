@@ -265,7 +265,7 @@ impl ZenohController<'_> {
     fn publish_status(&mut self, seq: u64) {
         let w = &mut self.watch;
         let now = (w.dog.code(), w.dog.peer_present());
-        if w.published == Some(now) && seq % w.status_every != 0 {
+        if w.published == Some(now) && !seq.is_multiple_of(w.status_every) {
             return;
         }
         if w.published.is_some_and(|p| p != now) {
