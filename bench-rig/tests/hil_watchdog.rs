@@ -200,6 +200,8 @@ fn sigkill_of_the_controller_trips_the_plant_watchdog_and_a_restarted_controller
         "{tripped:?}"
     );
 
+    // Stay down for about 20 periods, so the drive has time to head for the safe position.
+    std::thread::sleep(Duration::from_secs(1));
     first = controller(&sc, port, prefix);
     wait_status(&status, Source::Plant, t, "recovered", |s| {
         !s.watchdog_tripped && !s.peer_missing
@@ -247,8 +249,9 @@ fn sigkill_of_the_controller_trips_the_plant_watchdog_and_a_restarted_controller
         assert_eq!(x.1, safe_steps, "row {}: the safe command", x.0);
         assert_eq!(x.2, 0, "row {}: sample_valid", x.0);
     }
-    // The crest really moves towards the safe position.
-    let (a, b) = (gap[0].4, gap[gap.len() - 1].4);
+    // The crest really moves towards the safe position: a row's truth is sampled before its
+    // command is applied, so compare the first tripped row with the first row after the gap.
+    let (a, b) = (r[first_tripped].4, r[gap_end].4);
     assert!(
         (b - safe_mm).abs() < (a - safe_mm).abs() || (b - safe_mm).abs() < 0.01,
         "crest {a} -> {b} mm, safe {safe_mm} mm"
