@@ -7,7 +7,7 @@
 //! the loop; the recording goes through a buffered writer.
 
 use crate::laws::{build_controller, build_reference, AnyReference};
-use crate::recording::Recorder;
+use crate::recording::{Recorder, RecorderOptions};
 use crate::scenario::{ControllerSpec, Scenario};
 use crate::transport::{
     ControllerLink, InProcessController, InProcessPlant, PlantLink, SensorFrame,
@@ -288,11 +288,13 @@ impl Scoring {
         } else {
             None
         };
-        let rec = Recorder::create_with(&path, plant, faults.is_some()).map_err(|source| {
-            RunError::Recording {
-                path: path.display().to_string(),
-                source,
-            }
+        let opts = RecorderOptions {
+            fault_columns: faults.is_some(),
+            ..RecorderOptions::for_period(h)
+        };
+        let rec = Recorder::create(&path, plant, opts).map_err(|source| RunError::Recording {
+            path: path.display().to_string(),
+            source,
         })?;
         let transient = Seconds(sc.transient_s());
         Ok(Scoring {
@@ -361,19 +363,8 @@ impl RowSink for Scoring {
         if let Some(f) = self.faults.as_mut() {
             f.row(row);
         }
-        let fault_bits = (row.fault_active, row.fault_effect);
         self.rec
-            .row(
-                t,
-                row.k,
-                &r,
-                row.y_cm,
-                &out,
-                row.sensors,
-                row.truth,
-                &row.health,
-                fault_bits,
-            )
+            .record(row, 0)
             .map_err(|source| RunError::Recording {
                 path: self.path.display().to_string(),
                 source,
