@@ -421,6 +421,16 @@ impl Scenario {
     }
 }
 
+/// The most control periods one run may have (`duration_s / control_period_s`): 10^8 periods
+/// is 116 days at h = 0.1 s. A longer run is refused by validation, so a hostile or mistyped
+/// duration (`duration_s = 1e300`) cannot make a run that never ends or a recording that fills
+/// the disk.
+pub const MAX_PERIODS: u64 = 100_000_000;
+
+/// The most runs one `[sweep]` may ask for; each run is a whole scenario run, and the sweep
+/// keeps one result per run in memory.
+pub const MAX_SWEEP_RUNS: u64 = 100_000;
+
 /// Reads, parses and validates a scenario file.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
     let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
@@ -539,6 +549,15 @@ fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
             "control_period_s",
             "a period no longer than duration_s",
             format!("{}", h.control_period_s.get_ref()),
+        ));
+    }
+    let periods = *h.duration_s.get_ref() / *h.control_period_s.get_ref();
+    if periods > MAX_PERIODS as f64 {
+        return Err(at(
+            h.duration_s.span(),
+            "duration_s",
+            &format!("at most {MAX_PERIODS} control periods (duration_s / control_period_s)"),
+            format!("{periods:e} periods"),
         ));
     }
     if let Some(tr) = &h.transient_s {
@@ -686,8 +705,11 @@ fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
             col: 1,
             message,
         };
-        if sw.runs == 0 {
-            return Err(bad("[sweep] runs: expected at least 1 run, found 0".into()));
+        if sw.runs == 0 || sw.runs > MAX_SWEEP_RUNS {
+            return Err(bad(format!(
+                "[sweep] runs: expected 1 to {MAX_SWEEP_RUNS} runs, found {}",
+                sw.runs
+            )));
         }
         for p in &sw.parameters {
             let ok = p.min_factor.is_finite()

@@ -140,7 +140,11 @@ fn empty_or_inverted_ranges_and_unknown_parameters_are_clear_errors() {
             ),
             "empty or inverted",
         ),
-        ("zero-runs", ("runs = 12", "runs = 0"), "at least 1 run"),
+        (
+            "zero-runs",
+            ("runs = 12", "runs = 0"),
+            "expected 1 to 100000 runs",
+        ),
         (
             "unknown",
             ("field = \"discharge_coefficient\"", "field = \"colour\""),
