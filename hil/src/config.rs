@@ -9,7 +9,7 @@
 //! listens beyond loopback unless that file says so.
 
 use crate::HilError;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Which end of the loopback link a process is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -57,6 +57,131 @@ pub fn choose(file: Option<&Path>, role: Role, port: u16) -> Result<zenoh::Confi
         Some(p) => from_file(p),
         None => loopback(role, port),
     }
+}
+
+/// The certificate files of one process for [`tls_lab`] (PEM files).
+#[derive(Clone, Debug)]
+pub struct TlsFiles {
+    /// The lab's certificate authority: every peer's certificate must chain to it.
+    pub root_ca: PathBuf,
+    /// This process's certificate (its common name is its identity in the access control).
+    pub certificate: PathBuf,
+    /// This process's private key.
+    pub private_key: PathBuf,
+}
+
+/// The certificate common names of the three sides, for the router's access control.
+#[derive(Clone, Debug)]
+pub struct LabSubjects {
+    pub controller: String,
+    pub plant: String,
+    pub bench: String,
+}
+
+/// The json5 (here JSON, which json5 reads) of [`tls_lab`].
+pub fn tls_lab_json5(
+    role: Role,
+    port: u16,
+    tls: &TlsFiles,
+    acl: Option<(&str, &LabSubjects)>,
+) -> String {
+    let endpoint = format!("tls/127.0.0.1:{port}");
+    let path = |p: &Path| p.display().to_string();
+    let mut link_tls = serde_json::json!({
+        "root_ca_certificate": path(&tls.root_ca),
+        "enable_mtls": true,
+    });
+    let (mode, listen, connect) = match role {
+        Role::Listen => {
+            link_tls["listen_certificate"] = path(&tls.certificate).into();
+            link_tls["listen_private_key"] = path(&tls.private_key).into();
+            ("router", vec![endpoint], vec![])
+        }
+        Role::Connect => {
+            link_tls["connect_certificate"] = path(&tls.certificate).into();
+            link_tls["connect_private_key"] = path(&tls.private_key).into();
+            link_tls["verify_name_on_connect"] = true.into();
+            ("client", vec![], vec![endpoint])
+        }
+    };
+    let mut cfg = serde_json::json!({
+        "mode": mode,
+        "listen": { "endpoints": listen },
+        "connect": { "endpoints": connect },
+        "scouting": { "multicast": { "enabled": false }, "gossip": { "enabled": false } },
+        "transport": { "link": { "tls": link_tls } },
+    });
+    if let (Role::Listen, Some((prefix, who))) = (role, acl) {
+        cfg["access_control"] = lab_acl(prefix, who);
+    }
+    serde_json::to_string_pretty(&cfg).unwrap_or_default()
+}
+
+/// The router's access control: default deny; the controller alone may put commands, the plant
+/// alone samples and records; all three may put status, declare subscribers and read what is
+/// under `prefix`, and each may hold only its own liveliness token. A session whose certificate
+/// names none of them may do nothing at all.
+fn lab_acl(prefix: &str, who: &LabSubjects) -> serde_json::Value {
+    let p = prefix.trim_end_matches('/');
+    let rule = |id: &str, messages: &[&str], flows: &[&str], keys: &[String]| {
+        serde_json::json!({
+            "id": id, "messages": messages, "flows": flows, "permission": "allow",
+            "key_exprs": keys,
+        })
+    };
+    let k = |c: &str| format!("{p}/{c}");
+    let shared = ["shared-puts", "deliver", "declare", "tokens-out"];
+    let policy = |own: &[&str], subject: &str| {
+        let mut rules: Vec<&str> = own.to_vec();
+        rules.extend(shared);
+        serde_json::json!({ "rules": rules, "subjects": [subject] })
+    };
+    serde_json::json!({
+        "enabled": true,
+        "default_permission": "deny",
+        "rules": [
+            rule("command-from-controller", &["put"], &["ingress"], &[k(wire::CHANNEL_COMMAND)]),
+            rule("sample-from-plant", &["put"], &["ingress"], &[k(wire::CHANNEL_SAMPLE), k("record")]),
+            rule("shared-puts", &["put"], &["ingress"], &[k(wire::CHANNEL_STATUS), k("latency/**")]),
+            rule("deliver", &["put"], &["egress"], &[k("**")]),
+            rule(
+                "declare",
+                &["declare_subscriber", "declare_liveliness_subscriber", "liveliness_query", "reply"],
+                &["ingress", "egress"],
+                &[k("**")],
+            ),
+            rule("tokens-out", &["liveliness_token"], &["egress"], &[k("**")]),
+            rule("token-controller", &["liveliness_token"], &["ingress"], &[k("alive/controller")]),
+            rule("token-plant", &["liveliness_token"], &["ingress"], &[k("alive/plant")]),
+            rule("token-bench", &["liveliness_token"], &["ingress"], &[k("alive/bench")]),
+        ],
+        "subjects": [
+            { "id": "controller", "cert_common_names": [who.controller] },
+            { "id": "plant", "cert_common_names": [who.plant] },
+            { "id": "bench", "cert_common_names": [who.bench] },
+        ],
+        "policies": [
+            policy(&["command-from-controller", "token-controller"], "controller"),
+            policy(&["sample-from-plant", "token-plant"], "plant"),
+            policy(&["token-bench"], "bench"),
+        ],
+    })
+}
+
+/// A lab-network configuration (docs/lab-network.md): Zenoh's TLS transport with mutual
+/// authentication (every side presents a certificate signed by the lab's CA) on
+/// `tls/127.0.0.1:<port>` only, multicast and gossip scouting off. The listening side is the
+/// router; with `acl = Some((prefix, subjects))` it enforces [`LabSubjects`]' access control on
+/// the keys under `prefix`. A lab adapts the endpoint address in the json5 of
+/// docs/lab-network.md; this builder itself never leaves loopback.
+pub fn tls_lab(
+    role: Role,
+    port: u16,
+    tls: &TlsFiles,
+    acl: Option<(&str, &LabSubjects)>,
+) -> Result<zenoh::Config, HilError> {
+    zenoh::Config::from_json5(&tls_lab_json5(role, port, tls, acl))
+        .map_err(|e| HilError::Config(e.to_string()))
 }
 
 #[cfg(test)]

@@ -6,6 +6,8 @@
 //!
 //! - [`config`]: the one default configuration (loopback only: multicast scouting and gossip
 //!   off, explicit `tcp/127.0.0.1` endpoints) and loading a user's Zenoh json5 file;
+//! - [`auth`]: the sender identity every control-path frame carries and the filter that admits
+//!   only the configured controller's commands;
 //! - [`Keys`]: every key expression under one prefix;
 //! - [`open`], liveliness helpers ([`wait_for_token`]);
 //! - [`FrameIn`]: decoding wire frames from samples with counted, logged drops;
@@ -17,6 +19,7 @@
 //! received sample is a fresh buffer): the callers preallocate their own frame buffers, but the
 //! bytes Zenoh moves are not allocation-free. Typed errors ([`HilError`]); no panics on input.
 
+pub mod auth;
 pub mod config;
 pub mod latency;
 

@@ -1,0 +1,274 @@
+//! Who may talk to the bench: the sender check on the control path.
+//!
+//! Every control-path publisher of tidebench attaches its identity to each frame as a Zenoh
+//! attachment, the ASCII text `tidebench-id/1 <role> <name>` (role `plant`, `controller` or
+//! `bench`; name the configured identity, `controller` by default). The plant emulator admits a
+//! command only when the attachment names role `controller` and the configured controller name
+//! and the payload is exactly a Command frame (kind, version and length); everything else is
+//! counted and dropped, never applied.
+//!
+//! What this protects against: mistakes and stray publishers on the same key (a second rig's
+//! controller with the same prefix, a test tool, a flood of garbage or of replayed frames from
+//! an unidentified publisher). What it does not: an attacker who can reach the Zenoh router can
+//! write the same attachment. On a network others can reach, use TLS with access control
+//! ([`crate::config::tls_lab`], docs/lab-network.md), where the router itself refuses a command
+//! put from anyone but the controller's certificate.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use zenoh::sample::Sample;
+
+/// The attachment's leading tag and format version.
+pub const TAG: &str = "tidebench-id/1";
+
+/// The longest identity name accepted (bytes).
+pub const MAX_NAME_LEN: usize = 64;
+
+/// The default identity name of the controller (and of the other roles).
+pub const DEFAULT_NAME: &str = "controller";
+
+/// Which side of the loop a publisher is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    Plant,
+    Controller,
+    Bench,
+}
+
+impl Role {
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Role::Plant => "plant",
+            Role::Controller => "controller",
+            Role::Bench => "bench",
+        }
+    }
+
+    fn parse(s: &str) -> Option<Role> {
+        match s {
+            "plant" => Some(Role::Plant),
+            "controller" => Some(Role::Controller),
+            "bench" => Some(Role::Bench),
+            _ => None,
+        }
+    }
+}
+
+/// Why a sample was refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum Refusal {
+    #[error("no sender identity attached")]
+    Unidentified,
+    #[error("sender identity is not `{TAG} <role> <name>`")]
+    BadIdentity,
+    #[error("sender is a {got}, expected a {expected}")]
+    WrongRole {
+        got: &'static str,
+        expected: &'static str,
+    },
+    #[error("sender `{got}` is not the configured `{expected}`")]
+    WrongName { got: String, expected: String },
+}
+
+/// A publisher's identity.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Identity {
+    pub role: Role,
+    pub name: String,
+}
+
+/// Why an identity cannot be configured.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("identity name `{0}`: expected 1 to {MAX_NAME_LEN} characters from [A-Za-z0-9._-]")]
+pub struct BadName(pub String);
+
+impl Identity {
+    /// An identity; the name must be 1 to [`MAX_NAME_LEN`] bytes of `[A-Za-z0-9._-]`.
+    pub fn new(role: Role, name: &str) -> Result<Identity, BadName> {
+        let ok = !name.is_empty()
+            && name.len() <= MAX_NAME_LEN
+            && name
+                .bytes()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, b'.' | b'_' | b'-'));
+        if ok {
+            Ok(Identity {
+                role,
+                name: name.to_string(),
+            })
+        } else {
+            Err(BadName(name.to_string()))
+        }
+    }
+
+    /// The attachment bytes a publisher with this identity sends.
+    pub fn attachment(&self) -> Vec<u8> {
+        format!("{TAG} {} {}", self.role.as_str(), self.name).into_bytes()
+    }
+
+    /// Reads an attachment (no allocation unless it is well formed).
+    pub fn parse(bytes: &[u8]) -> Result<Identity, Refusal> {
+        if bytes.len() > TAG.len() + 12 + MAX_NAME_LEN {
+            return Err(Refusal::BadIdentity);
+        }
+        let text = std::str::from_utf8(bytes).map_err(|_| Refusal::BadIdentity)?;
+        let mut parts = text.split(' ');
+        let (Some(tag), Some(role), Some(name), None) =
+            (parts.next(), parts.next(), parts.next(), parts.next())
+        else {
+            return Err(Refusal::BadIdentity);
+        };
+        if tag != TAG {
+            return Err(Refusal::BadIdentity);
+        }
+        let role = Role::parse(role).ok_or(Refusal::BadIdentity)?;
+        Identity::new(role, name).map_err(|_| Refusal::BadIdentity)
+    }
+}
+
+/// Admits samples from one configured identity; counts (and logs, rate-limited) the others.
+#[derive(Debug)]
+pub struct SenderFilter {
+    expected: Identity,
+    expected_attachment: Vec<u8>,
+    refused: AtomicU64,
+}
+
+impl SenderFilter {
+    pub fn new(expected: Identity) -> SenderFilter {
+        SenderFilter {
+            expected_attachment: expected.attachment(),
+            expected,
+            refused: AtomicU64::new(0),
+        }
+    }
+
+    /// The configured identity.
+    pub fn expected(&self) -> &Identity {
+        &self.expected
+    }
+
+    /// Why `attachment` is not the configured sender's, or Ok.
+    pub fn check(&self, attachment: Option<&[u8]>) -> Result<(), Refusal> {
+        let a = attachment.ok_or(Refusal::Unidentified)?;
+        if a == self.expected_attachment.as_slice() {
+            return Ok(());
+        }
+        let id = Identity::parse(a)?;
+        if id.role != self.expected.role {
+            return Err(Refusal::WrongRole {
+                got: id.role.as_str(),
+                expected: self.expected.role.as_str(),
+            });
+        }
+        Err(Refusal::WrongName {
+            got: id.name,
+            expected: self.expected.name.clone(),
+        })
+    }
+
+    /// True when `sample` carries the configured identity; otherwise counts and logs it.
+    pub fn admit(&self, sample: &Sample) -> bool {
+        let bytes = sample.attachment().map(|a| a.to_bytes());
+        match self.check(bytes.as_deref()) {
+            Ok(()) => true,
+            Err(why) => {
+                let n = self.refused.fetch_add(1, Ordering::Relaxed) + 1;
+                if n <= 20 || n % 1000 == 0 {
+                    eprintln!(
+                        "drop: sample #{n} on {} refused: {why} (counted as refused)",
+                        sample.key_expr()
+                    );
+                }
+                false
+            }
+        }
+    }
+
+    /// Samples refused so far.
+    pub fn refused(&self) -> u64 {
+        self.refused.load(Ordering::Relaxed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn controller() -> SenderFilter {
+        SenderFilter::new(Identity::new(Role::Controller, "pi-lab2").unwrap())
+    }
+
+    #[test]
+    fn the_configured_controller_is_admitted() {
+        let f = controller();
+        let a = Identity::new(Role::Controller, "pi-lab2")
+            .unwrap()
+            .attachment();
+        assert_eq!(f.check(Some(&a)), Ok(()));
+    }
+
+    #[test]
+    fn an_unidentified_sender_is_refused() {
+        assert_eq!(controller().check(None), Err(Refusal::Unidentified));
+    }
+
+    #[test]
+    fn another_controller_name_is_refused() {
+        let a = Identity::new(Role::Controller, "pi-lab3")
+            .unwrap()
+            .attachment();
+        assert!(matches!(
+            controller().check(Some(&a)),
+            Err(Refusal::WrongName { .. })
+        ));
+    }
+
+    #[test]
+    fn the_plant_cannot_send_commands() {
+        let a = Identity::new(Role::Plant, "pi-lab2").unwrap().attachment();
+        assert!(matches!(
+            controller().check(Some(&a)),
+            Err(Refusal::WrongRole { .. })
+        ));
+    }
+
+    #[test]
+    fn malformed_identities_are_refused() {
+        let long = format!("{TAG} controller {}", "x".repeat(10_000));
+        for a in [
+            &b""[..],
+            b"tidebench-id/1",
+            b"tidebench-id/1 controller",
+            b"tidebench-id/2 controller pi-lab2",
+            b"tidebench-id/1 controller pi-lab2 extra",
+            b"tidebench-id/1 robot pi-lab2",
+            b"tidebench-id/1 controller pi lab2",
+            b"tidebench-id/1 controller \xff\xfe",
+            long.as_bytes(),
+        ] {
+            assert_eq!(
+                controller().check(Some(a)),
+                Err(Refusal::BadIdentity),
+                "{a:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn identity_names_are_validated() {
+        assert!(Identity::new(Role::Controller, "").is_err());
+        assert!(Identity::new(Role::Controller, "a b").is_err());
+        assert!(Identity::new(Role::Controller, &"a".repeat(65)).is_err());
+        assert!(Identity::new(Role::Controller, "ipi_1.2-x").is_ok());
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn no_attachment_bytes_panic_and_only_the_exact_one_is_admitted(
+            a in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..200)
+        ) {
+            let f = controller();
+            let ok = f.check(Some(&a)).is_ok();
+            proptest::prop_assert_eq!(ok, a == b"tidebench-id/1 controller pi-lab2");
+        }
+    }
+}
