@@ -316,6 +316,8 @@ pub fn latency(a: &LatencyArgs) -> Result<()> {
     let qos = |k: &str| hil::control_publisher(&session, k.to_string());
     let ping = qos(&keys.ping)?;
     let samples = qos(&ctrl_keys.sample)?;
+    // The bench plays the plant here: the controller answers only the plant's identity.
+    let plant_id = hil::auth::Identity::new(hil::auth::Role::Plant, "plant")?.attachment();
     let pongs = session
         .declare_subscriber(keys.pong.clone())
         .with(FifoChannel::new(64))
@@ -394,6 +396,7 @@ pub fn latency(a: &LatencyArgs) -> Result<()> {
                 s.encode(&mut sbuf);
                 samples
                     .put(&sbuf[..])
+                    .attachment(&plant_id[..])
                     .wait()
                     .map_err(hil::HilError::zenoh)?;
                 loop {

@@ -82,6 +82,10 @@ fn malformed_samples_are_counted_and_never_answered() {
         .declare_publisher(keys.sample.clone())
         .wait()
         .unwrap();
+    // This test plays the plant: its samples carry the plant's identity (hil::auth).
+    let id = hil::auth::Identity::new(hil::auth::Role::Plant, "plant")
+        .unwrap()
+        .attachment();
     let mut bad = Vec::new();
     let mut wrong_version = bytes(&sample(0, true, false));
     wrong_version[0] = 2;
@@ -97,13 +101,18 @@ fn malformed_samples_are_counted_and_never_answered() {
     cmd_kind[1] = 2; // a Command's kind on the sample key
     bad.push(cmd_kind);
     for b in &bad {
-        publisher.put(b.clone()).wait().unwrap();
+        publisher.put(b.clone()).attachment(&id[..]).wait().unwrap();
     }
     let good = bytes(&sample(0, true, false));
-    publisher.put(good.clone()).wait().unwrap();
-    publisher.put(good).wait().unwrap(); // duplicate: never answered twice
+    publisher
+        .put(good.clone())
+        .attachment(&id[..])
+        .wait()
+        .unwrap();
+    publisher.put(good).attachment(&id[..]).wait().unwrap(); // duplicate: never answered twice
     publisher
         .put(bytes(&sample(1, false, true)))
+        .attachment(&id[..])
         .wait()
         .unwrap();
 
@@ -228,6 +237,10 @@ fn malformed_commands_into_the_plant_are_counted_and_never_applied() {
         .declare_publisher(keys.command.clone())
         .wait()
         .unwrap();
+    // This test plays the controller: its commands carry the controller's identity.
+    let id = hil::auth::Identity::new(hil::auth::Role::Controller, hil::auth::DEFAULT_NAME)
+        .unwrap()
+        .attachment();
     let _token = session
         .liveliness()
         .declare_token(keys.alive_controller.clone())
@@ -251,11 +264,12 @@ fn malformed_commands_into_the_plant_are_counted_and_never_applied() {
         nan[44..52].copy_from_slice(&f64::NAN.to_le_bytes()); // u_unlimited_steps
         let far = command_bytes(sample.seq, 5_000_000_000_000); // beyond +-1e12 steps
         for b in [wrong_version, short, nan, far] {
-            publisher.put(b).wait().unwrap();
+            publisher.put(b).attachment(&id[..]).wait().unwrap();
             bad_sent += 1;
         }
         publisher
             .put(command_bytes(sample.seq, target))
+            .attachment(&id[..])
             .wait()
             .unwrap();
         if sample.final_sample {

@@ -5,7 +5,9 @@ It knows nothing of tidebench's Rust code: it parses the SensorSample with struc
 documented layout (84 bytes, little-endian, no padding), answers each new sample with a Command
 (68 bytes), and joins the way any controller does (docs/hil.md):
 
-  * subscribes to <prefix>/sample, publishes on <prefix>/command;
+  * subscribes to <prefix>/sample, publishes on <prefix>/command with its identity attached
+    (the attachment `tidebench-id/1 controller <id>`, docs/hil.md: the plant drops commands
+    from any other sender);
   * declares the liveliness token <prefix>/alive/controller once it is subscribed;
   * resets bumplessly on a sample with the `reset` flag (integrator := applied_steps);
   * drops (and counts) frames of the wrong version, kind or length, and repeated/old samples;
@@ -69,6 +71,7 @@ def main():
     ap.add_argument("--ti", type=float, default=7.0, help="s")
     ap.add_argument("--max-rate", type=float, default=20000.0, help="steps/s")
     ap.add_argument("--timeout", type=float, default=60.0, help="s without a plant before giving up")
+    ap.add_argument("--id", default="controller", help="identity attached to each command")
     a = ap.parse_args()
 
     # Loopback-only unless told otherwise: explicit endpoint, no multicast, no gossip.
@@ -94,6 +97,7 @@ def main():
         priority=zenoh.Priority.REAL_TIME,
         congestion_control=zenoh.CongestionControl.BLOCK,
     )
+    identity = ("tidebench-id/1 controller " + a.id).encode("ascii")
     pi = PI(a.kp, a.ti, a.max_rate)
     state = {"newest": None, "seq": 0, "answered": 0, "dropped": 0}
     done = threading.Event()
@@ -134,7 +138,7 @@ def main():
                 raw, 0.0, 0.0,         # u_unlimited_steps, f_hat_cm_per_s, dy_hat_cm_per_s
             )
             state["seq"] += 1
-            pub.put(frame)
+            pub.put(frame, attachment=identity)
             state["answered"] += 1
             if flags & SAMPLE_FINAL:
                 done.set()

@@ -47,6 +47,14 @@ struct Args {
     /// Give up when no plant has appeared after this long.
     #[arg(long, default_value_t = 30.0)]
     startup_timeout_s: f64,
+    /// This controller's identity, attached to every command (hil::auth); the plant admits
+    /// only commands from the identity it was configured with (its `--controller-id`).
+    #[arg(long, default_value = hil::auth::DEFAULT_NAME)]
+    id: String,
+    /// The plant identity whose samples are answered (hil::auth); samples without it are
+    /// counted as refused and dropped.
+    #[arg(long, default_value = "plant")]
+    plant_id: String,
     /// Bare echo for `tidebench latency`.
     #[arg(long, hide = true)]
     pong: bool,
@@ -111,6 +119,7 @@ fn run() -> Result<()> {
     let session = hil::open(cfg)?;
     let clock = MonoClock::new();
     let publisher = hil::control_publisher(&session, keys.command.clone())?;
+    let identity = hil::auth::Identity::new(hil::auth::Role::Controller, &a.id)?.attachment();
     let status_pub = session
         .declare_publisher(keys.status.clone())
         .wait()
@@ -137,10 +146,17 @@ fn run() -> Result<()> {
         buf: [0; Command::LEN],
         last_reset: None,
     });
-    let (d2, c2) = (done.clone(), counters.clone());
+    let plants = Arc::new(hil::auth::SenderFilter::new(hil::auth::Identity::new(
+        hil::auth::Role::Plant,
+        &a.plant_id,
+    )?));
+    let (d2, c2, p2) = (done.clone(), counters.clone(), plants.clone());
     let _sub = session
         .declare_subscriber(keys.sample.clone())
         .callback(move |smp| {
+            if !p2.admit(&smp) {
+                return;
+            }
             let Some(s) = SAMPLES_IN.decode(&smp, SensorSample::decode) else {
                 return;
             };
@@ -203,7 +219,8 @@ fn run() -> Result<()> {
                 return;
             }
             cmd.encode(&mut st.buf);
-            if let Err(e) = publisher.put(&st.buf[..]).wait() {
+            let put = publisher.put(&st.buf[..]).attachment(&identity[..]);
+            if let Err(e) = put.wait() {
                 eprintln!("controller: publish failed: {e}");
             }
             c2.answered.fetch_add(1, Ordering::Relaxed);
@@ -287,8 +304,9 @@ fn run() -> Result<()> {
     }
     send_status(false);
     eprintln!(
-        "controller: answered {} samples; dropped {} malformed, {} stale, {} duplicate",
+        "controller: answered {} samples; dropped {} refused, {} malformed, {} stale, {} duplicate",
         counters.answered.load(Ordering::Relaxed),
+        plants.refused(),
         SAMPLES_IN.count(),
         counters.stale.load(Ordering::Relaxed),
         counters.duplicates.load(Ordering::Relaxed)

@@ -76,6 +76,10 @@ struct Args {
     /// How long to wait for the controller (and the bench) to appear.
     #[arg(long, default_value_t = 10.0)]
     startup_timeout_s: f64,
+    /// The controller identity whose commands are admitted (hil::auth); commands without it
+    /// are counted as refused and dropped.
+    #[arg(long, default_value = hil::auth::DEFAULT_NAME)]
+    controller_id: String,
     /// Lockstep: how long to wait for one command before the run fails.
     #[arg(long, default_value_t = 5.0)]
     command_timeout_s: f64,
@@ -140,6 +144,8 @@ struct ZenohController<'s> {
     publisher: Publisher<'s>,
     commands: Subscriber<hil::zenoh::handlers::FifoChannelHandler<Sample>>,
     frames: &'static FrameIn,
+    senders: hil::auth::SenderFilter,
+    identity: Vec<u8>,
     buf: [u8; SensorSample::LEN],
     sea_index: Option<usize>,
     weir_index: Option<usize>,
@@ -162,12 +168,16 @@ impl ZenohController<'_> {
     fn publish(&mut self) -> Result<(), LinkError> {
         self.publisher
             .put(&self.buf[..])
+            .attachment(&self.identity[..])
             .wait()
             .map_err(|e| LinkError::Closed(e.to_string()))
     }
 
     /// Handles one received sample: Some(command) if it answers `seq`.
     fn take(&mut self, s: &Sample, seq: u64, sent_ns: u64) -> Option<Command> {
+        if !self.senders.admit(s) {
+            return None;
+        }
         let c = self.frames.decode(s, Command::decode)?;
         self.tracker.observe(c.seq);
         if c.answers_seq == seq {
@@ -422,6 +432,11 @@ fn run() -> Result<ExitCode> {
         publisher: samples,
         commands,
         frames: &COMMANDS_IN,
+        senders: hil::auth::SenderFilter::new(hil::auth::Identity::new(
+            hil::auth::Role::Controller,
+            &a.controller_id,
+        )?),
+        identity: hil::auth::Identity::new(hil::auth::Role::Plant, "plant")?.attachment(),
         buf: [0; SensorSample::LEN],
         sea_index: find("probe_sea"),
         weir_index: find("weir_pot"),
@@ -493,6 +508,7 @@ fn run() -> Result<ExitCode> {
         "wall_time_per_period_us": if periods > 0 { loop_wall_s * 1e6 / periods as f64 } else { 0.0 },
         "round_trip": link.rtt.summary(),
         "malformed_commands": COMMANDS_IN.count(),
+        "refused_commands": link.senders.refused(),
         "unexpected_commands": link.unexpected,
         "command_seq": {
             "gaps": sc_counters.gap_events, "missing": sc_counters.missing,
