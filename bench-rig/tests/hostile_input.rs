@@ -215,15 +215,15 @@ fn apply(text: &[u8], m: &Mutation) -> Vec<u8> {
         Mutation::LongString(i, n) => {
             let (s, _) = line_range(*i);
             let mut ins = b"name = \"".to_vec();
-            ins.extend(std::iter::repeat(b'x').take(*n));
+            ins.resize(ins.len() + *n, b'x');
             ins.extend(b"\"\n");
             b.splice(s..s, ins);
         }
         Mutation::NestArrays(i, n) => {
             let (s, _) = line_range(*i);
             let mut ins = b"nest = ".to_vec();
-            ins.extend(std::iter::repeat(b'[').take(*n));
-            ins.extend(std::iter::repeat(b']').take(*n));
+            ins.resize(ins.len() + *n, b'[');
+            ins.resize(ins.len() + *n, b']');
             ins.push(b'\n');
             b.splice(s..s, ins);
         }
@@ -234,7 +234,7 @@ fn apply(text: &[u8], m: &Mutation) -> Vec<u8> {
                 ins.extend(b"{a=");
             }
             ins.push(b'1');
-            ins.extend(std::iter::repeat(b'}').take(*n));
+            ins.resize(ins.len() + *n, b'}');
             ins.push(b'\n');
             b.splice(s..s, ins);
         }

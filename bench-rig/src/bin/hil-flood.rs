@@ -177,7 +177,7 @@ fn run() -> Result<()> {
     let mut plant_seen = false;
     let mut total = 0u64;
     'flood: while Instant::now() < end {
-        if total % 256 == 0 {
+        if total & 255 == 0 {
             while let Ok(Some(s)) = plant.try_recv() {
                 match s.kind() {
                     SampleKind::Put => plant_seen = true,
