@@ -7,6 +7,11 @@
 //! controller and the bench connect to it. Anything else (two machines, a zenohd router, a
 //! board on a serial line) is a Zenoh json5 file the user passes ([`from_file`]); nothing here
 //! listens beyond loopback unless that file says so.
+//!
+//! For a lab network, [`tls_lab`] builds Zenoh's TLS transport with mutual authentication and,
+//! on the router, access control by certificate common name (only the controller may put
+//! commands, only the plant samples); it needs the `tls` feature to open sessions
+//! (docs/lab-network.md). It too stays on `tls/127.0.0.1`; a lab adapts the json5.
 
 use crate::HilError;
 use std::path::{Path, PathBuf};
