@@ -19,6 +19,8 @@
 //! - `scale`: [`Plant::with_scaled_parameter`] for plant variations.
 //! - `plant`: [`Plant`], [`PlantState`], stepping, equilibrium, sensing, truth.
 //! - `error`: [`ModelError`], [`PlantError`].
+//! - [`saint_venant`]: optional 1-D shallow-water channel of the sea basin and lagoon, a
+//!   higher-fidelity second opinion on the two volumes (offline; the default is unchanged).
 //!
 //! ```no_run
 //! use plant_emulator::{load_model, Seconds};
@@ -39,6 +41,7 @@ mod error;
 pub mod hydraulics;
 mod model;
 mod plant;
+pub mod saint_venant;
 mod scale;
 mod sensors;
 pub mod stepper;

@@ -1,0 +1,568 @@
+//! A second opinion on the hydraulics: a one-dimensional shallow-water (Saint-Venant) model of
+//! the flume along its axis, from the weir wall through the sea basin and the inlet to the back
+//! wall of the lagoon, as a higher-fidelity alternative to the two control volumes of eqs (2)-(5).
+//! Optional and offline: the default plant (two volumes) is untouched by this module.
+//!
+//! Geometry (Rampazzo et al. 2019, section 2): sea basin 1.6 m x 4.0 m, lagoon 5.3 m x 4.0 m, both
+//! 4.0 m wide, so the flume is taken as a 4.0 m wide channel with a flat bed. Along it:
+//! `[0, L1)` the part of the sea basin between the weir and the deflector panels (Vc1 of eq 2,
+//! `L1 = Ac / W`), the panels at `x = L1` (the exchange orifice of eq 4, a lumped head loss), the
+//! rest of the sea basin `[L1, Ls)` with `Ls` = 1.6 m, the inlet at `x = Ls` (open, no loss, as
+//! in the two-volume model where the lagoon and the rest of the sea basin share one level), and
+//! the lagoon up to `Ls + Ll` with `Ll = At / W - (Ls - L1)` (5.3 m nominal). The lengths are
+//! derived from the plant's `Ac` and `At`, so the channel stores exactly the two volumes' water:
+//! in the slow limit (uniform level on each side of the panels) the model *is* the two-volume
+//! model, which is what the slow-limit test checks.
+//!
+//! Equations (per unit width, `h` depth in m, `q` discharge per unit width in m^2/s, flat bed):
+//! - continuity `dh/dt + dq/dx = s`, `s` the pump inflow and weir outflow of eqs (2) and (5) in the
+//!   first cell, spread over its plan area;
+//! - momentum in the local-inertia form `dq/dt + g h dh/dx + g n^2 |q| q / h^(7/3) = 0`: the
+//!   advective term `d(q^2/h)/dx` is dropped, valid for Froude numbers `|u| / sqrt(g h) << 1`
+//!   (here `u` is a few mm/s against `sqrt(g h)` ~ 1.8 m/s, Fr ~ 1e-3); Manning friction with
+//!   coefficient `n` (s m^-1/3).
+//!
+//! Scheme: Bates, Horritt and Fewtrell, "A simple inertial formulation of the shallow water
+//! equations...", J. Hydrology 387 (2010) 33-45: staggered grid (levels at cell centres, `q` at
+//! faces), forward-backward in time, friction semi-implicit:
+//! `q' = (q - g h_f dt (h_R - h_L)/dx_c) / (1 + g dt n^2 |q| / h_f^(7/3))`, `h_f = max(h_L, h_R)`,
+//! then `h' = h + dt (q'_in - q'_out) / dx + dt s`. Stability (linear analysis, their eq 12): the
+//! gravity-wave CFL `dt <= cfl * dx_min / sqrt(g h_max)` with `cfl` <= 0.7; the sub-step is the
+//! smaller of that and the plant's hydraulic `max_substep_s`. The panel orifice (eq 4, with the
+//! plant's laminar regularisation) is stiff on short cells, so its face flow is taken implicitly
+//! (backward Euler on the two adjacent cells, solved by bisection): unconditionally stable. The
+//! weir term is explicit (its time constant, cell area over `dQsf/dh`, is seconds).
+//!
+//! Validity: subcritical, gradually varied flow; no wetting/drying (levels stay far above the
+//! bed); the lagoon is 1-D (its 5.3 m x 4.0 m plan is treated as a channel of the full width, no
+//! transverse modes); the inlet has no loss of its own (the two-volume model's assumption).
+//! Nothing here allocates after construction.
+
+use crate::hydraulics::{orifice_flow_m3_s, weir_flow_m3_s, ElementKind, Network, Scratch, G_M_S2};
+use crate::Plant;
+
+/// Plan geometry of the flume that the two-volume model does not carry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlumeGeometry {
+    /// Width of sea basin and lagoon, m (paper section 2: 4.0 m).
+    pub width_m: f64,
+    /// Length of the sea basin from the weir to the inlet, m (paper section 2: 1.6 m).
+    pub sea_length_m: f64,
+}
+
+impl FlumeGeometry {
+    /// The paper's flume (section 2): 4.0 m wide, sea basin 1.6 m long.
+    pub const PADOVA: FlumeGeometry = FlumeGeometry {
+        width_m: 4.0,
+        sea_length_m: 1.6,
+    };
+}
+
+/// How the channel is discretised.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SaintVenantConfig {
+    /// Geometry.
+    pub geometry: FlumeGeometry,
+    /// Cells between the weir and the deflector panels (Vc1).
+    pub cells_weir_side: usize,
+    /// Cells between the panels and the inlet.
+    pub cells_sea: usize,
+    /// Cells in the lagoon.
+    pub cells_lagoon: usize,
+    /// Manning coefficient, s m^-1/3. Chosen here: 0.012, smooth concrete/painted wood (Chow 1959,
+    /// table 5-6); the paper does not state the bed roughness.
+    pub manning_n_s_m13: f64,
+    /// Courant number of the sub-step (Bates et al. 2010 recommend 0.7 at most).
+    pub cfl: f64,
+}
+
+impl Default for SaintVenantConfig {
+    /// 2 + 4 + 10 cells (0.25 m, 0.275 m, 0.53 m long), n = 0.012, CFL 0.5.
+    fn default() -> Self {
+        SaintVenantConfig {
+            geometry: FlumeGeometry::PADOVA,
+            cells_weir_side: 2,
+            cells_sea: 4,
+            cells_lagoon: 10,
+            manning_n_s_m13: 0.012,
+            cfl: 0.5,
+        }
+    }
+}
+
+/// Why a Saint-Venant basin cannot be built from a plant.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SeaModelError {
+    /// The plant's network is not the two-volume flume (sea, lagoon, one orifice, one weir, pumps).
+    #[error("the plant is not a two-volume flume: {0}")]
+    NotTwoVolume(&'static str),
+    /// The geometry does not fit the plant's areas.
+    #[error("geometry does not fit the model: {0}")]
+    Geometry(String),
+    /// A discretisation parameter is out of range.
+    #[error("bad discretisation: {0}")]
+    Config(&'static str),
+}
+
+/// The channel model, built from a plant (its weir, pump, orifice and areas) and a config.
+#[derive(Clone, Debug)]
+pub struct SaintVenantBasin {
+    width_m: f64,
+    /// Cell lengths, m.
+    dx_m: Vec<f64>,
+    /// Centre-to-centre distance across each interior face, m.
+    dxc_m: Vec<f64>,
+    /// Face (between cell `k` and `k + 1`) that carries the panel orifice.
+    panel_face: usize,
+    /// Cell in front of the inlet (the controlled output's probe).
+    inlet_cell: usize,
+    orifice_area_m2: f64,
+    laminar_head_m: f64,
+    weir_width_m: f64,
+    weir_cq: f64,
+    crest_at_zero_m: f64,
+    pump_m3_s: f64,
+    manning_n: f64,
+    cfl: f64,
+    max_substep_s: f64,
+    lengths_m: [f64; 3],
+}
+
+/// The evolving state of a [`SaintVenantBasin`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct SaintVenantState {
+    /// Depth of every cell, m (weir wall first).
+    pub level_m: Vec<f64>,
+    /// Discharge per unit width at every interior face, m^2/s, positive away from the weir.
+    pub q_m2_s: Vec<f64>,
+    /// Crest travel at the end of the last step, m.
+    pub travel_m: f64,
+    /// Simulated time, s.
+    pub time_s: f64,
+}
+
+impl SaintVenantBasin {
+    /// Build the channel for `plant`'s hydraulics. The plant must be the two-volume flume: two
+    /// volumes (sea first, the one with the weir), one orifice between them, one weir on the sea,
+    /// pumps into the sea.
+    pub fn from_plant(plant: &Plant, cfg: SaintVenantConfig) -> Result<Self, SeaModelError> {
+        let net: &Network = &plant.net;
+        if net.volumes.len() != 2 {
+            return Err(SeaModelError::NotTwoVolume("it needs exactly two volumes"));
+        }
+        let (mut orifice, mut weir, mut pump) = (None, None, 0.0);
+        for e in &net.elements {
+            match e.kind {
+                ElementKind::Orifice {
+                    area_m2,
+                    laminar_head_m,
+                } if e.src == 0 && e.dst == 1 && orifice.is_none() => {
+                    orifice = Some((area_m2, laminar_head_m))
+                }
+                ElementKind::Weir {
+                    width_m,
+                    discharge_coefficient,
+                    crest_at_zero_m,
+                } if e.src == 0 && e.dst >= 2 && weir.is_none() => {
+                    weir = Some((width_m, discharge_coefficient, crest_at_zero_m))
+                }
+                ElementKind::Pump { flow_m3_s } if e.dst == 0 && e.src >= 2 => pump += flow_m3_s,
+                _ => {
+                    return Err(SeaModelError::NotTwoVolume(
+                        "an element other than sea->lagoon orifice, sea weir, pump into the sea",
+                    ))
+                }
+            }
+        }
+        let (Some((af, hl)), Some((bw, cq, c0))) = (orifice, weir) else {
+            return Err(SeaModelError::NotTwoVolume(
+                "it needs one sea->lagoon orifice and one weir on the sea",
+            ));
+        };
+        if cfg.cells_weir_side == 0 || cfg.cells_sea == 0 || cfg.cells_lagoon == 0 {
+            return Err(SeaModelError::Config(
+                "every section needs at least one cell",
+            ));
+        }
+        if !(cfg.cfl > 0.0 && cfg.cfl <= 0.7) {
+            return Err(SeaModelError::Config("cfl must be in (0, 0.7]"));
+        }
+        if !(cfg.manning_n_s_m13 >= 0.0 && cfg.manning_n_s_m13.is_finite()) {
+            return Err(SeaModelError::Config("manning_n must be finite and >= 0"));
+        }
+        let g = cfg.geometry;
+        let w = g.width_m;
+        let l1 = net.volumes[0].area_m2 / w;
+        let l2 = g.sea_length_m - l1;
+        let l3 = net.volumes[1].area_m2 / w - l2;
+        if !(w > 0.0 && l1 > 0.0 && l2 > 0.0 && l3 > 0.0) {
+            return Err(SeaModelError::Geometry(format!(
+                "width {w} m, sea basin {} m: sections {l1} / {l2} / {l3} m (Ac / W, Ls - Ac / W, \
+                 At / W - (Ls - Ac / W)) must all be positive",
+                g.sea_length_m
+            )));
+        }
+        let mut dx_m = Vec::new();
+        for (len, n) in [
+            (l1, cfg.cells_weir_side),
+            (l2, cfg.cells_sea),
+            (l3, cfg.cells_lagoon),
+        ] {
+            dx_m.extend((0..n).map(|_| len / n as f64));
+        }
+        let dxc_m = dx_m.windows(2).map(|p| 0.5 * (p[0] + p[1])).collect();
+        Ok(SaintVenantBasin {
+            width_m: w,
+            dx_m,
+            dxc_m,
+            panel_face: cfg.cells_weir_side - 1,
+            inlet_cell: cfg.cells_weir_side + cfg.cells_sea - 1,
+            orifice_area_m2: af,
+            laminar_head_m: hl,
+            weir_width_m: bw,
+            weir_cq: cq,
+            crest_at_zero_m: c0,
+            pump_m3_s: pump,
+            manning_n: cfg.manning_n_s_m13,
+            cfl: cfg.cfl,
+            max_substep_s: plant.solver.max_substep_s,
+            lengths_m: [l1, l2, l3],
+        })
+    }
+
+    /// Number of cells.
+    pub fn cells(&self) -> usize {
+        self.dx_m.len()
+    }
+    /// Section lengths (weir to panels, panels to inlet, lagoon), m.
+    pub fn section_lengths_m(&self) -> [f64; 3] {
+        self.lengths_m
+    }
+    /// Index of the cell next to the weir (its level is the "weir" level, eq 5's upstream head).
+    pub fn weir_cell(&self) -> usize {
+        0
+    }
+    /// Index of the cell in front of the inlet (the controlled output y).
+    pub fn inlet_cell(&self) -> usize {
+        self.inlet_cell
+    }
+
+    /// A state at rest: every cell at `level_m`, crest at `travel_m`.
+    pub fn state_at_rest(&self, level_m: f64, travel_m: f64) -> SaintVenantState {
+        SaintVenantState {
+            level_m: vec![level_m; self.cells()],
+            q_m2_s: vec![0.0; self.cells() - 1],
+            travel_m,
+            time_s: 0.0,
+        }
+    }
+
+    /// Stored water, m^3 (for conservation checks).
+    pub fn volume_m3(&self, s: &SaintVenantState) -> f64 {
+        s.level_m
+            .iter()
+            .zip(&self.dx_m)
+            .map(|(h, dx)| h * dx * self.width_m)
+            .sum()
+    }
+
+    /// Sub-step length for the current state, s.
+    fn substep_s(&self, s: &SaintVenantState) -> f64 {
+        let h_max = s.level_m.iter().fold(1e-3_f64, |a, &h| a.max(h));
+        let dx_min = self.dx_m.iter().fold(f64::INFINITY, |a, &d| a.min(d));
+        (self.cfl * dx_min / (G_M_S2 * h_max).sqrt()).min(self.max_substep_s)
+    }
+
+    /// Advance by `dt_s` with the crest travel moving linearly from its last value to
+    /// `travel_m`. Returns false (state untouched beyond the failing sub-step) if a level became
+    /// non-finite or negative.
+    pub fn step(&self, s: &mut SaintVenantState, travel_m: f64, dt_s: f64) -> bool {
+        if !(dt_s.is_finite() && dt_s >= 0.0 && travel_m.is_finite()) {
+            return false;
+        }
+        if dt_s == 0.0 {
+            s.travel_m = travel_m;
+            return true;
+        }
+        let n = (dt_s / self.substep_s(s)).ceil().max(1.0);
+        let h = dt_s / n;
+        let x0 = s.travel_m;
+        for k in 0..(n as u64) {
+            let frac = (k as f64 + 0.5) / n;
+            let x = x0 + frac * (travel_m - x0);
+            self.substep(s, x, h);
+            if s.level_m.iter().any(|h| !h.is_finite() || *h < 0.0) {
+                return false;
+            }
+        }
+        s.travel_m = travel_m;
+        s.time_s += dt_s;
+        true
+    }
+
+    fn substep(&self, s: &mut SaintVenantState, travel_m: f64, dt: f64) {
+        let w = self.width_m;
+        let nf = s.q_m2_s.len();
+        for k in 0..nf {
+            let (hl, hr) = (s.level_m[k], s.level_m[k + 1]);
+            if k == self.panel_face {
+                // Backward Euler on the two cells: Q = f(dh0 - c Q), f the orifice law.
+                let c = dt * (1.0 / (w * self.dx_m[k]) + 1.0 / (w * self.dx_m[k + 1]));
+                let dh0 = hl - hr;
+                let f =
+                    |head: f64| orifice_flow_m3_s(self.orifice_area_m2, head, self.laminar_head_m);
+                let q_explicit = f(dh0);
+                let (mut a, mut b) = if q_explicit >= 0.0 {
+                    (0.0, q_explicit)
+                } else {
+                    (q_explicit, 0.0)
+                };
+                for _ in 0..60 {
+                    let m = 0.5 * (a + b);
+                    if m - f(dh0 - c * m) > 0.0 {
+                        b = m;
+                    } else {
+                        a = m;
+                    }
+                }
+                s.q_m2_s[k] = 0.5 * (a + b) / w;
+            } else {
+                let hf = hl.max(hr).max(1e-6);
+                let q = s.q_m2_s[k];
+                let slope = (hr - hl) / self.dxc_m[k];
+                let fric =
+                    G_M_S2 * dt * self.manning_n * self.manning_n * q.abs() / hf.powf(7.0 / 3.0);
+                s.q_m2_s[k] = (q - G_M_S2 * hf * dt * slope) / (1.0 + fric);
+            }
+        }
+        let qsf = weir_flow_m3_s(
+            self.weir_cq,
+            self.weir_width_m,
+            s.level_m[0],
+            self.crest_at_zero_m + travel_m,
+        );
+        for i in 0..s.level_m.len() {
+            let q_in = if i == 0 { 0.0 } else { s.q_m2_s[i - 1] };
+            let q_out = if i == nf { 0.0 } else { s.q_m2_s[i] };
+            let mut dh = dt * (q_in - q_out) / self.dx_m[i];
+            if i == 0 {
+                dh += dt * (self.pump_m3_s - qsf) / (w * self.dx_m[0]);
+            }
+            s.level_m[i] += dh;
+        }
+    }
+}
+
+/// Which sea-basin model a forced-response run uses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SeaModel {
+    /// The default two control volumes (eqs 2-5), the plant's own network and RK4.
+    TwoVolume,
+    /// The channel of this module.
+    SaintVenant(SaintVenantConfig),
+}
+
+/// Levels sampled from a crest-forced run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ForcedRun {
+    /// Sample times, s.
+    pub time_s: Vec<f64>,
+    /// Level at the weir (Vc1 / first cell), m.
+    pub weir_level_m: Vec<f64>,
+    /// Level in front of the inlet (Vc2 / the inlet cell), m.
+    pub inlet_level_m: Vec<f64>,
+}
+
+/// Run `model` from the plant's equilibrium at `mean_level_cm` with the crest travel forced as
+/// `x0 + a r(t) sin(2 pi t / T)`, `r` a raised-cosine ramp from 0 to 1 over `ramp_s` (a slow
+/// start excites the lightly damped seiches of the channel little), sampled every
+/// `sample_dt_s` for `duration_s`. The crest is forced directly (no drive), so the two models
+/// see the same boundary condition.
+#[allow(clippy::too_many_arguments)]
+pub fn crest_forced_run(
+    plant: &Plant,
+    model: SeaModel,
+    mean_level_cm: f64,
+    amplitude_m: f64,
+    period_s: f64,
+    ramp_s: f64,
+    duration_s: f64,
+    sample_dt_s: f64,
+) -> Result<ForcedRun, SeaModelError> {
+    if !(period_s > 0.0
+        && sample_dt_s > 0.0
+        && duration_s > 0.0
+        && ramp_s >= 0.0
+        && amplitude_m.is_finite())
+    {
+        return Err(SeaModelError::Config(
+            "period, sample dt and duration must be positive",
+        ));
+    }
+    let (eq, steps) = plant
+        .equilibrium(mean_level_cm, 0)
+        .map_err(|_| SeaModelError::Config("the mean level has no equilibrium"))?;
+    let x0 = steps.0 as f64 / plant.steps_per_mm() * 1e-3;
+    let h0 = eq.level_m()[1];
+    let crest = |t: f64| {
+        let r = if t < ramp_s {
+            0.5 - 0.5 * (core::f64::consts::PI * t / ramp_s).cos()
+        } else {
+            1.0
+        };
+        x0 + amplitude_m * r * (2.0 * core::f64::consts::PI * t / period_s).sin()
+    };
+    let n = (duration_s / sample_dt_s).round() as usize;
+    let mut out = ForcedRun {
+        time_s: Vec::with_capacity(n + 1),
+        weir_level_m: Vec::with_capacity(n + 1),
+        inlet_level_m: Vec::with_capacity(n + 1),
+    };
+    match model {
+        SeaModel::TwoVolume => {
+            let net = &plant.net;
+            let mut lv = eq.level_m().to_vec();
+            let mut res: Vec<f64> = net.reservoirs.iter().map(|r| r.volume_m3).collect();
+            let mut cum = vec![0.0; net.elements.len()];
+            let mut fl = vec![0.0; net.elements.len()];
+            let mut sc = Scratch::new(net);
+            let sub = (sample_dt_s / plant.solver.max_substep_s).ceil().max(1.0);
+            let h = sample_dt_s / sub;
+            for k in 0..=n {
+                let t = k as f64 * sample_dt_s;
+                out.time_s.push(t);
+                out.weir_level_m.push(lv[0]);
+                out.inlet_level_m.push(lv[1]);
+                for j in 0..(sub as u64) {
+                    let ta = t + j as f64 * h;
+                    net.rk4_step(
+                        &mut lv,
+                        &mut res,
+                        &mut cum,
+                        &mut fl,
+                        &mut sc,
+                        crest(ta),
+                        crest(ta + h),
+                        h,
+                    );
+                }
+            }
+        }
+        SeaModel::SaintVenant(cfg) => {
+            let sv = SaintVenantBasin::from_plant(plant, cfg)?;
+            let mut s = sv.state_at_rest(h0, x0);
+            for k in 0..=n {
+                let t = k as f64 * sample_dt_s;
+                out.time_s.push(t);
+                out.weir_level_m.push(s.level_m[sv.weir_cell()]);
+                out.inlet_level_m.push(s.level_m[sv.inlet_cell()]);
+                if !sv.step(&mut s, crest(t + sample_dt_s), sample_dt_s) {
+                    return Err(SeaModelError::Config("the channel state became invalid"));
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Amplitude and phase of one sinusoidal component, from a least-squares fit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Harmonic {
+    /// Amplitude, same unit as the signal.
+    pub amplitude: f64,
+    /// Phase of `sin(w t + phase)`, rad.
+    pub phase_rad: f64,
+}
+
+/// Least-squares fit of `m + a sin(w t) + b cos(w t)` to the samples with `t >= from_s`.
+pub fn fit_harmonic(t: &[f64], y: &[f64], period_s: f64, from_s: f64) -> Harmonic {
+    let w = 2.0 * core::f64::consts::PI / period_s;
+    // Normal equations of the 3-parameter fit, solved by Cramer's rule.
+    let mut m = [[0.0_f64; 3]; 3];
+    let mut r = [0.0_f64; 3];
+    for (&ti, &yi) in t.iter().zip(y) {
+        if ti < from_s {
+            continue;
+        }
+        let v = [1.0, (w * ti).sin(), (w * ti).cos()];
+        for i in 0..3 {
+            for j in 0..3 {
+                m[i][j] += v[i] * v[j];
+            }
+            r[i] += v[i] * yi;
+        }
+    }
+    let det = |a: &[[f64; 3]; 3]| {
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    };
+    let d = det(&m);
+    let col = |c: usize| {
+        let mut a = m;
+        for (row, rv) in a.iter_mut().zip(r) {
+            row[c] = rv;
+        }
+        det(&a) / d
+    };
+    let (a, b) = (col(1), col(2));
+    Harmonic {
+        amplitude: (a * a + b * b).sqrt(),
+        phase_rad: b.atan2(a),
+    }
+}
+
+/// Transfer from the weir level to the inlet level at one forcing period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InletResponse {
+    /// Forcing period, s.
+    pub period_s: f64,
+    /// Weir-level amplitude, m.
+    pub weir_amplitude_m: f64,
+    /// Inlet-level amplitude, m.
+    pub inlet_amplitude_m: f64,
+    /// Inlet amplitude / weir amplitude.
+    pub amplitude_ratio: f64,
+    /// Delay of the inlet behind the weir, s (phase lag over `w`, in `(-T/2, T/2]`).
+    pub lag_s: f64,
+}
+
+/// Force the crest at `period_s` around the 33.5 cm equilibrium for `periods` periods (the first
+/// third a ramp) and fit the last half of them.
+pub fn inlet_response(
+    plant: &Plant,
+    model: SeaModel,
+    amplitude_m: f64,
+    period_s: f64,
+    periods: u32,
+) -> Result<InletResponse, SeaModelError> {
+    let periods = periods.max(4);
+    let duration = period_s * f64::from(periods);
+    let ramp = period_s * f64::from(periods / 3);
+    let sample = (period_s / 200.0).min(0.5);
+    let run = crest_forced_run(
+        plant,
+        model,
+        33.5,
+        amplitude_m,
+        period_s,
+        ramp,
+        duration,
+        sample,
+    )?;
+    let from = duration - period_s * f64::from(periods / 2);
+    let hw = fit_harmonic(&run.time_s, &run.weir_level_m, period_s, from);
+    let hi = fit_harmonic(&run.time_s, &run.inlet_level_m, period_s, from);
+    let tau = 2.0 * core::f64::consts::PI;
+    let mut lag_rad = (hw.phase_rad - hi.phase_rad).rem_euclid(tau);
+    if lag_rad > 0.5 * tau {
+        lag_rad -= tau;
+    }
+    Ok(InletResponse {
+        period_s,
+        weir_amplitude_m: hw.amplitude,
+        inlet_amplitude_m: hi.amplitude,
+        amplitude_ratio: hi.amplitude / hw.amplitude,
+        lag_s: lag_rad / tau * period_s,
+    })
+}
