@@ -21,6 +21,8 @@
 //! - `error`: [`ModelError`], [`PlantError`].
 //! - [`saint_venant`]: optional 1-D shallow-water channel of the sea basin and lagoon, a
 //!   higher-fidelity second opinion on the two volumes (offline; the default is unchanged).
+//! - `rapier_drive` (feature `rapier`): the weir drive as rigid multibody in rapier3d-f64, an
+//!   offline cross-check of the lumped drive (backlash, friction, end stops).
 //!
 //! ```no_run
 //! use plant_emulator::{load_model, Seconds};
@@ -41,6 +43,8 @@ mod error;
 pub mod hydraulics;
 mod model;
 mod plant;
+#[cfg(feature = "rapier")]
+pub mod rapier_drive;
 pub mod saint_venant;
 mod scale;
 mod sensors;
