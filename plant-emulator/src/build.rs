@@ -343,6 +343,13 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
                     "a finite offset in cm",
                 )?,
             },
+            delay_s: cx.opt(
+                "delay_s",
+                &p.delay_s,
+                0.0,
+                Rule::NonNegative,
+                "a transport delay >= 0 in s",
+            )?,
         });
     }
     for p in &raw.potentiometer {
@@ -372,6 +379,13 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
                     "a finite offset in mm",
                 )?,
             },
+            delay_s: cx.opt(
+                "delay_s",
+                &p.delay_s,
+                0.0,
+                Rule::NonNegative,
+                "a transport delay >= 0 in s",
+            )?,
         });
     }
 

@@ -132,6 +132,8 @@ pub(crate) struct RawProbe {
     pub resolution_mm: Num,
     #[serde(default)]
     pub offset_cm: Option<Num>,
+    #[serde(default)]
+    pub delay_s: Option<Num>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -143,6 +145,8 @@ pub(crate) struct RawPotentiometer {
     pub resolution_mm: Num,
     #[serde(default)]
     pub offset_mm: Option<Num>,
+    #[serde(default)]
+    pub delay_s: Option<Num>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -13,7 +13,7 @@ use rand_distr::{Distribution, StandardNormal};
 use crate::drive::{self, Drive, Pulses};
 use crate::error::PlantError;
 use crate::hydraulics::{weir_flow_m3_s, ElementKind, Network, Scratch};
-use crate::sensors::{quantise, Sensor, SensorKind};
+use crate::sensors::{quantise, DelayLine, Sensor, SensorKind};
 use crate::stepper::MotorState;
 use crate::{Seconds, Steps};
 
@@ -102,6 +102,8 @@ pub struct PlantState {
     travel_mm: f64,
     rng: ChaCha8Rng,
     scratch: Scratch,
+    /// One transport-delay history per sensor (sensors.rs).
+    delays: Vec<DelayLine>,
 }
 
 impl PlantState {
@@ -243,6 +245,11 @@ impl Plant {
             travel_mm: steps as f64 / self.drive.steps_per_mm,
             rng: ChaCha8Rng::seed_from_u64(seed),
             scratch: Scratch::new(&self.net),
+            delays: self
+                .sensors
+                .iter()
+                .map(|s| DelayLine::new(s.delay_s, self.solver.max_substep_s))
+                .collect(),
         }
     }
 
@@ -519,27 +526,33 @@ impl Plant {
 
     /// One measurement per sensor, in `sensors()` order (extra `out` entries are left alone).
     /// Draws one standard-normal sample per sensor from the state's generator.
+    /// A sensor with a transport delay reports its quantity `delay_s` earlier (sensors.rs).
     pub fn sense(&self, state: &mut PlantState, out: &mut [f64]) {
-        for (s, o) in self.sensors.iter().zip(out.iter_mut()) {
+        let t = state.time_s;
+        for (i, (s, o)) in self.sensors.iter().zip(out.iter_mut()).enumerate() {
             let z: f64 = StandardNormal.sample(&mut state.rng);
+            let now = match s.kind {
+                SensorKind::Probe { volume, .. } => {
+                    state.level_m.get(volume).copied().unwrap_or(f64::NAN) * 100.0
+                }
+                SensorKind::Potentiometer { .. } => state.travel_mm,
+            };
+            let x = match state.delays.get_mut(i) {
+                Some(line) => line.push_and_read(t, now),
+                None => now,
+            };
             *o = match s.kind {
                 SensorKind::Probe {
-                    volume,
                     noise_sigma_cm,
                     resolution_cm,
                     offset_cm,
-                } => {
-                    let h_cm = state.level_m.get(volume).copied().unwrap_or(f64::NAN) * 100.0;
-                    quantise(h_cm + offset_cm + noise_sigma_cm * z, resolution_cm)
-                }
+                    ..
+                } => quantise(x + offset_cm + noise_sigma_cm * z, resolution_cm),
                 SensorKind::Potentiometer {
                     noise_sigma_mm,
                     resolution_mm,
                     offset_mm,
-                } => quantise(
-                    state.travel_mm + offset_mm + noise_sigma_mm * z,
-                    resolution_mm,
-                ),
+                } => quantise(x + offset_mm + noise_sigma_mm * z, resolution_mm),
             };
         }
     }

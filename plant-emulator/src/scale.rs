@@ -111,6 +111,7 @@ impl Plant {
                 (SensorKind::Potentiometer { offset_mm, .. }, "offset_mm") => {
                     scale(offset_mm, Rule::Finite)?
                 }
+                (_, "delay_s") => scale(&mut s.delay_s, Rule::NonNegative)?,
                 _ => return Err(unknown(component, field, "a parameter of this sensor")),
             }
         } else if component == p.drive.spec.name {
