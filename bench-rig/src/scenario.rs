@@ -41,6 +41,31 @@ pub struct ScenarioFile {
     /// Plant variations and seeds for `tidebench sweep`.
     #[serde(default)]
     pub sweep: Option<SweepSpec>,
+    /// Changes to the model for every run of this scenario (sensor delays, scaled parameters).
+    #[serde(default)]
+    pub plant: Option<PlantSpec>,
+}
+
+/// `[plant]`: the scenario's changes to its model, applied by `summary::plant_for` before
+/// any run, identification or sweep: `sensor_delay_s = { probe_inlet = 2.0 }` sets sensors'
+/// transport delays \[s\]; each `[[plant.scale]]` multiplies `component.field` by `factor`
+/// (as `Plant::with_scaled_parameter`, e.g. a +30 % weir discharge coefficient).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSpec {
+    #[serde(default)]
+    pub sensor_delay_s: std::collections::BTreeMap<String, f64>,
+    #[serde(default)]
+    pub scale: Vec<PlantScale>,
+}
+
+/// One `[[plant.scale]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantScale {
+    pub component: String,
+    pub field: String,
+    pub factor: f64,
 }
 
 /// `[sweep]`: `runs` runs, run i with its own noise seed (scenario seed + i) and each listed
@@ -676,6 +701,29 @@ fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
                     col: 1,
                     message: format!("[[compare]] names controller `{name}`, which this scenario does not define"),
                 });
+            }
+        }
+    }
+    if let Some(pl) = &file.plant {
+        let bad = |message: String| ScenarioError::Invalid {
+            path: shown.clone(),
+            line: line_col(text, text.find("[plant").unwrap_or(0)).0,
+            col: 1,
+            message,
+        };
+        for (name, d) in &pl.sensor_delay_s {
+            if !(d.is_finite() && *d >= 0.0) {
+                return Err(bad(format!(
+                    "[plant] sensor_delay_s.{name}: expected a transport delay >= 0 in s, found {d}"
+                )));
+            }
+        }
+        for sc in &pl.scale {
+            if !(sc.factor.is_finite() && sc.factor > 0.0) {
+                return Err(bad(format!(
+                    "[[plant.scale]] {}.{}: expected a finite factor > 0, found {}",
+                    sc.component, sc.field, sc.factor
+                )));
             }
         }
     }

@@ -123,8 +123,21 @@ pub fn model_digest(text: &str) -> String {
 
 /// Builds the scenario's plant at the requested fidelity.
 pub fn plant_for(sc: &Scenario, fidelity: Option<FidelitySpec>) -> Result<Plant, BenchError> {
-    let plant = plant_emulator::parse_model(&sc.model_text, &sc.model_origin)
+    let mut plant = plant_emulator::parse_model(&sc.model_text, &sc.model_origin)
         .map_err(|e| BenchError::Model(e.to_string()))?;
+    if let Some(pl) = &sc.file.plant {
+        let at = |e: plant_emulator::ModelError| {
+            BenchError::Model(format!("{}: [plant]: {e}", sc.path.display()))
+        };
+        for (name, d) in &pl.sensor_delay_s {
+            plant = plant.with_sensor_delay(name, *d).map_err(at)?;
+        }
+        for s in &pl.scale {
+            plant = plant
+                .with_scaled_parameter(&s.component, &s.field, s.factor)
+                .map_err(at)?;
+        }
+    }
     let f = match fidelity.unwrap_or(sc.file.scenario.fidelity) {
         FidelitySpec::Reduced => Fidelity::Reduced,
         FidelitySpec::Full => Fidelity::Full,

@@ -39,6 +39,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod delay_aware;
 pub mod derivative;
 mod error;
 mod limits;

@@ -1,0 +1,380 @@
+//! The delay-aware i-PI: the ultra-local model with a delayed input, and the ultra-local model
+//! itself as the internal model of a Smith-style predictor.
+//!
+//! # The model
+//! With `d` samples of delay in the loop (a slow level probe, a transport lag) beyond the one
+//! period of the sampled loop, the measured output obeys the ultra-local model with a delayed
+//! input (Fliess & Join 2013, "Model-free control", Int. J. Control 86(12), section 3.2, where
+//! the delayed ultra-local model `dy/dt = F + alpha u(t - tau)` is proposed for systems with
+//! delays; see also Fliess & Join 2009 for the same prediction idea):
+//!
+//! ```text
+//! dy/dt (t) = F(t) + alpha u(t - D),     D = d h
+//! ```
+//!
+//! so the increment measured over period k reflects the command sent `d` periods before the
+//! last one, `u_{k-1-d}`, and `F` is estimated against it:
+//!
+//! ```text
+//! F_raw_k = dy_hat_k - alpha u_{k-1-d}
+//! F_k     = (1/(d+1)) sum_{j=0..d} F_raw_{k-j}
+//! ```
+//!
+//! The mean over `d + 1` samples is needed, not a refinement: with `F_raw` alone the law
+//! `u_k = u_{k-1-d} + ...` splits the command into `d + 1` interleaved sequences that nothing
+//! but the slow cancellation `(1 - b/alpha)` couples; averaging over one full cycle of them
+//! makes every command depend on all `d + 1`. For `d = 0` it is the plain estimate.
+//!
+//! # The predictor
+//! The ultra-local model is its own internal model (Smith 1957's predictor with the ultra-local
+//! model in place of a plant model): integrating it over the `d` periods whose commands have
+//! been sent but not yet seen,
+//!
+//! ```text
+//! y_pred_k = y_k + h (alpha sum_{i=1..d} u_{k-i} + d F_k)
+//! ```
+//!
+//! is what the measurement will show `d` periods from now (for a probe delay: the level now).
+//! The i-PI law then acts on the predicted error:
+//!
+//! ```text
+//! e_k = yr_k - y_pred_k,   I_k = I_{k-1} + e_k h
+//! u_k = (dyr_k - F_k)/alpha + KP (e_k + I_k/TI)
+//! ```
+//!
+//! evaluated as `ubar_k + (dyr_k - dybar_k)/alpha + KP(...)` with `ubar`, `dybar` the means of
+//! `u_{k-1-d-j}` and `dy_hat_{k-j}` (identical algebra), which for `d = 0` is exactly the plain
+//! [`crate::model_free::ModelFree`] i-PI (tested bit for bit). Anti-windup as there.
+//!
+//! With a perfect `alpha = b`, `y_pred_{k+1} - y_pred_k = h (F + alpha u_k)`: the predicted
+//! output sees no delay, so the i-PI's gains can be designed as for a delay-free plant. With
+//! `alpha != b` the prediction is wrong by `h (b - alpha) sum u` and the loop keeps a residual
+//! sensitivity to the delay; the stability of the plain law with delay is the subject of
+//! [`crate::tuning::alpha_ratio_bound`].
+//!
+//! # Memory
+//! Fixed capacity, no allocation: `d <=` [`MAX_DELAY_SAMPLES`] (12.7 s at h = 0.1 s); the
+//! command ring holds `2 d + 1` values, the derivative ring `d + 1`.
+
+use crate::derivative::{DerivativeEstimator, Estimator};
+use crate::error::{positive, GainError};
+use crate::limits::ActuatorLimits;
+use crate::model_free::{Kind, ModelFreeGains};
+use crate::{inputs_valid, ControlOutput, Controller, RefSample, Seconds, Steps};
+
+const CAP: usize = 256;
+
+/// Largest delay [samples] the predictor holds.
+pub const MAX_DELAY_SAMPLES: u32 = ((CAP - 1) / 2) as u32;
+
+/// The delay-aware i-PI (module doc).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DelayAwareIpi {
+    gains: ModelFreeGains,
+    delay_samples: u32,
+    estimator: Estimator,
+    limits: ActuatorLimits,
+    integral_cm_s: f64,
+    /// u_k at `head` once update k has committed it; u_{k-i} at `(head + CAP - i) % CAP`.
+    u_ring: [i64; CAP],
+    dy_ring: [f64; CAP],
+    head: usize,
+    u_prev: Steps,
+    invalid: u64,
+}
+
+impl DelayAwareIpi {
+    /// Validates the i-PI gains (alpha, KP, TI; TD unused), the delay and the limits.
+    pub fn new(
+        gains: ModelFreeGains,
+        delay_samples: u32,
+        estimator: Estimator,
+        limits: ActuatorLimits,
+    ) -> Result<Self, GainError> {
+        gains.validate(Kind::IPI)?;
+        positive(gains.ti_s, "ti_s")?;
+        if delay_samples > MAX_DELAY_SAMPLES {
+            return Err(GainError::OutOfRange("delay_samples"));
+        }
+        limits.validate()?;
+        let mut c = Self {
+            gains,
+            delay_samples,
+            estimator,
+            limits,
+            integral_cm_s: 0.0,
+            u_ring: [0; CAP],
+            dy_ring: [0.0; CAP],
+            head: 0,
+            u_prev: Steps(0),
+            invalid: 0,
+        };
+        c.reset(Steps(0.clamp(limits.min.0, limits.max.0)), 0.0);
+        Ok(c)
+    }
+
+    /// The delay d the predictor assumes [samples].
+    pub fn delay_samples(&self) -> u32 {
+        self.delay_samples
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> ModelFreeGains {
+        self.gains
+    }
+
+    /// The error integral I [cm s] (of the predicted error).
+    pub fn integral_cm_s(&self) -> f64 {
+        self.integral_cm_s
+    }
+
+    /// During update k (head already advanced): u_{k-i}, `1 <= i < CAP`. After it: u_{k-i}
+    /// with u_k at i = 0.
+    #[inline]
+    fn u_back(&self, i: usize) -> f64 {
+        self.u_ring[(self.head + CAP - i) % CAP] as f64
+    }
+
+    /// dy_hat_{k-j} after pushing dy_hat_k (j = 0 is the newest).
+    #[inline]
+    fn dy_back(&self, j: usize) -> f64 {
+        self.dy_ring[(self.head + CAP - j) % CAP]
+    }
+
+    #[inline]
+    fn law(&self, base: f64, ff: f64, e: f64, integral: f64) -> f64 {
+        let g = &self.gains;
+        base + ff + g.kp_steps_per_cm * (e + integral / g.ti_s)
+    }
+
+    /// Records the command applied this period.
+    #[inline]
+    fn commit(&mut self, u: Steps) {
+        self.u_ring[self.head] = u.0;
+        self.u_prev = u;
+    }
+}
+
+impl Controller for DelayAwareIpi {
+    fn update(&mut self, y_cm: f64, r: RefSample, dt: Seconds) -> ControlOutput {
+        let d = self.delay_samples as usize;
+        let alpha = self.gains.alpha_cm_per_s_step;
+        if !inputs_valid(y_cm, &r, dt) {
+            // The held command is applied: the history records it, and the derivative ring
+            // repeats its last value, so the delay stays aligned with the plant.
+            self.invalid = self.invalid.saturating_add(1);
+            let dy_hat = self.estimator.value();
+            self.head = (self.head + 1) % CAP;
+            self.dy_ring[self.head] = dy_hat;
+            let u = self.u_prev;
+            self.commit(u);
+            return ControlOutput {
+                u,
+                u_unlimited: u.0 as f64,
+                saturated: false,
+                sample_valid: false,
+                f_hat_cm_per_s: dy_hat - alpha * self.u_back(d + 1),
+                dy_hat_cm_per_s: dy_hat,
+            };
+        }
+        let dy_hat = self.estimator.update(y_cm, dt);
+        self.head = (self.head + 1) % CAP;
+        self.dy_ring[self.head] = dy_hat;
+        // Means over one cycle of d + 1: dy_hat_{k-j} and u_{k-1-d-j}, j = 0..d.
+        let (mut dy_sum, mut u_sum) = (0.0, 0.0);
+        for j in 0..=d {
+            dy_sum += self.dy_back(j);
+            u_sum += self.u_back(1 + d + j);
+        }
+        let n = (d + 1) as f64;
+        let (dy_bar, u_bar) = (dy_sum / n, u_sum / n);
+        let f_hat = dy_bar - alpha * u_bar;
+        let mut pending = 0.0;
+        for i in 1..=d {
+            pending += self.u_back(i);
+        }
+        let y_pred = y_cm + dt.0 * (alpha * pending + d as f64 * f_hat);
+        let e = r.y_cm - y_pred;
+        let ff = (r.dy_cm_per_s - dy_bar) / alpha;
+        let integral = self.integral_cm_s + e * dt.0;
+        let mut raw = self.law(u_bar, ff, e, integral);
+        let mut lim = self.limits.apply(self.u_prev, raw, dt);
+        let deepening = f64::from(lim.direction) * e > 0.0;
+        if deepening {
+            raw = self.law(u_bar, ff, e, self.integral_cm_s);
+            lim = self.limits.apply(self.u_prev, raw, dt);
+        } else if integral.is_finite() {
+            self.integral_cm_s = integral;
+        }
+        self.commit(lim.u);
+        ControlOutput {
+            u: lim.u,
+            u_unlimited: raw,
+            saturated: lim.saturated(),
+            sample_valid: true,
+            f_hat_cm_per_s: f_hat,
+            dy_hat_cm_per_s: dy_hat,
+        }
+    }
+
+    fn reset(&mut self, u0: Steps, y0_cm: f64) {
+        self.u_ring = [u0.0; CAP];
+        self.dy_ring = [0.0; CAP];
+        self.head = 0;
+        self.u_prev = u0;
+        self.integral_cm_s = 0.0;
+        self.estimator.reset(y0_cm);
+        self.invalid = 0;
+    }
+
+    fn invalid_samples(&self) -> u64 {
+        self.invalid
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::derivative::{Algebraic, Discretisation, Levant};
+    use crate::model_free::ModelFree;
+
+    const LIM: ActuatorLimits = ActuatorLimits {
+        min: Steps(0),
+        max: Steps(2_000_000),
+        max_rate_steps_per_s: 20_000.0,
+    };
+    const G: ModelFreeGains = ModelFreeGains {
+        alpha_cm_per_s_step: 1e-5,
+        kp_steps_per_cm: 2000.0,
+        ti_s: 40.0,
+        td_s: 0.0,
+    };
+    const H: Seconds = Seconds(0.1);
+
+    fn r(y: f64, dy: f64) -> RefSample {
+        RefSample {
+            y_cm: y,
+            dy_cm_per_s: dy,
+        }
+    }
+
+    fn levant() -> Estimator {
+        Levant::new(2e-3, Discretisation::Implicit).unwrap().into()
+    }
+
+    /// A delayed integrator `y_{k+1} = y_k + h (F + b u_{k-d})` closed by `c` (y is what a
+    /// probe with d samples of delay reads of a level x with `x_{k+1} = x_k + h (F + b u_k)`,
+    /// `y_k = x_{k-d}`); returns the largest true-level error |yr_k - x_k| = |yr_k - y_{k+d}|
+    /// over the last half of `n` periods.
+    fn closed_loop<C: Controller>(c: &mut C, b: f64, d: usize, n: usize) -> f64 {
+        let f = -b * 1e6; // the plant holds its level at u = 1e6
+        let mut y = 33.5;
+        let mut hist = [1_000_000i64; 512];
+        c.reset(Steps(1_000_000), y);
+        let mut worst: f64 = 0.0;
+        let w = core::f64::consts::TAU / 480.0;
+        let yr = |k: usize| 33.5 + 0.75 * libm::sin(w * k as f64 * H.0);
+        for k in 0..n {
+            let t = k as f64 * H.0;
+            let rr = r(yr(k), 0.75 * w * libm::cos(w * t));
+            if k > n / 2 + d {
+                worst = worst.max((yr(k - d) - y).abs());
+            }
+            let o = c.update(y, rr, H);
+            hist[k % 512] = o.u.0;
+            let delayed = if k >= d {
+                hist[(k - d) % 512]
+            } else {
+                1_000_000
+            };
+            y += H.0 * (f + b * delayed as f64);
+            if !y.is_finite() || y.abs() > 1e6 {
+                return f64::INFINITY;
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn zero_delay_is_the_plain_ipi_bit_for_bit() {
+        for est in [
+            levant(),
+            Algebraic::new(2).unwrap().into(),
+            Levant::new(1.0, Discretisation::Explicit).unwrap().into(),
+        ] {
+            let mut a = DelayAwareIpi::new(G, 0, est.clone(), LIM).unwrap();
+            let mut b = ModelFree::new(Kind::IPI, G, est, LIM).unwrap();
+            a.reset(Steps(1_000_000), 33.5);
+            b.reset(Steps(1_000_000), 33.5);
+            for k in 0..3000 {
+                let t = k as f64 * 0.1;
+                let y = 33.5 + 0.3 * libm::sin(t / 40.0) + 0.01 * libm::sin(7.0 * t);
+                let rr = r(
+                    33.5 + 0.75 * libm::sin(t / 76.0),
+                    0.75 / 76.0 * libm::cos(t / 76.0),
+                );
+                let dt = if k == 1500 { Seconds(f64::NAN) } else { H };
+                assert_eq!(a.update(y, rr, dt), b.update(y, rr, dt), "k = {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn predictor_tracks_a_delayed_integrator_the_plain_ipi_cannot() {
+        // b = alpha: the predictor is exact. 20 samples (2 s) of delay.
+        let b = G.alpha_cm_per_s_step;
+        let mut aware = DelayAwareIpi::new(G, 20, levant(), LIM).unwrap();
+        let aware_err = closed_loop(&mut aware, b, 20, 20_000);
+        let mut plain = ModelFree::new(Kind::IPI, G, levant(), LIM).unwrap();
+        let plain_err = closed_loop(&mut plain, b, 20, 20_000);
+        assert!(aware_err < 0.01, "delay-aware {aware_err}");
+        // b/alpha = 1 > 2 sin(pi/82): the plain i-PI is outside its bound and diverges.
+        assert!(plain_err > 1.0, "plain {plain_err}");
+    }
+
+    #[test]
+    fn predictor_tolerates_an_alpha_error_below_one() {
+        // With Levant's lag in dy_hat the cancellation needs b/alpha below about 1.2 here
+        // (1.3 diverges, see the module doc); the rules keep it far below.
+        for ratio in [0.5, 0.7, 0.9, 1.1] {
+            for (kp, ti) in [(2000.0, 40.0), (500.0, 400.0)] {
+                let g = ModelFreeGains {
+                    kp_steps_per_cm: kp,
+                    ti_s: ti,
+                    ..G
+                };
+                let mut c = DelayAwareIpi::new(g, 20, levant(), LIM).unwrap();
+                let err = closed_loop(&mut c, ratio * G.alpha_cm_per_s_step, 20, 20_000);
+                assert!(err < 0.05, "b/alpha = {ratio}, kp {kp}, ti {ti}: {err}");
+            }
+        }
+    }
+
+    #[test]
+    fn rejects_a_delay_beyond_the_ring() {
+        assert_eq!(
+            DelayAwareIpi::new(G, MAX_DELAY_SAMPLES + 1, levant(), LIM),
+            Err(GainError::OutOfRange("delay_samples"))
+        );
+        assert!(DelayAwareIpi::new(G, MAX_DELAY_SAMPLES, levant(), LIM).is_ok());
+        assert_eq!(
+            DelayAwareIpi::new(ModelFreeGains { ti_s: 0.0, ..G }, 1, levant(), LIM),
+            Err(GainError::NonPositive("ti_s"))
+        );
+    }
+
+    #[test]
+    fn invalid_sample_holds_the_command_and_keeps_the_history_aligned() {
+        let mut c = DelayAwareIpi::new(G, 3, levant(), LIM).unwrap();
+        c.reset(Steps(1000), 1.0);
+        let o1 = c.update(1.0, r(1.2, 0.0), H);
+        let o2 = c.update(f64::NAN, r(1.2, 0.0), H);
+        assert!(!o2.sample_valid);
+        assert_eq!(o2.u, o1.u);
+        assert_eq!(c.invalid_samples(), 1);
+        // The held command is u_k in the history, u_{k-1} the same command, then the reset's.
+        assert_eq!(c.u_back(0), o1.u.0 as f64);
+        assert_eq!(c.u_back(1), o1.u.0 as f64);
+        assert_eq!(c.u_back(2), 1000.0);
+    }
+}
