@@ -4,57 +4,56 @@
 //! # The model
 //! With `d` samples of delay in the loop (a slow level probe, a transport lag) beyond the one
 //! period of the sampled loop, the measured output obeys the ultra-local model with a delayed
-//! input (Fliess & Join 2013, "Model-free control", Int. J. Control 86(12), section 3.2, where
-//! the delayed ultra-local model `dy/dt = F + alpha u(t - tau)` is proposed for systems with
-//! delays; see also Fliess & Join 2009 for the same prediction idea):
+//! input, `dy/dt (t) = F(t) + b u(t - D)`, `D = d h` (Fliess & Join 2013, "Model-free
+//! control", Int. J. Control 86(12), discuss delays in the ultra-local model this way; the
+//! prediction below is Smith's, O. J. M. Smith 1957, "Closer control of loops with dead time",
+//! Chem. Eng. Prog. 53, with the ultra-local model as the internal model). The increment
+//! measured over period k reflects `u_{k-1-d}`, so the drift is estimated against the command
+//! applied `d` samples earlier:
 //!
 //! ```text
-//! dy/dt (t) = F(t) + alpha u(t - D),     D = d h
+//! F_del_k = dy_hat_k - b_p u_{k-1-d}
 //! ```
-//!
-//! so the increment measured over period k reflects the command sent `d` periods before the
-//! last one, `u_{k-1-d}`, and `F` is estimated against it:
-//!
-//! ```text
-//! F_raw_k = dy_hat_k - alpha u_{k-1-d}
-//! F_k     = (1/(d+1)) sum_{j=0..d} F_raw_{k-j}
-//! ```
-//!
-//! The mean over `d + 1` samples is needed, not a refinement: with `F_raw` alone the law
-//! `u_k = u_{k-1-d} + ...` splits the command into `d + 1` interleaved sequences that nothing
-//! but the slow cancellation `(1 - b/alpha)` couples; averaging over one full cycle of them
-//! makes every command depend on all `d + 1`. For `d = 0` it is the plain estimate.
 //!
 //! # The predictor
-//! The ultra-local model is its own internal model (Smith 1957's predictor with the ultra-local
-//! model in place of a plant model): integrating it over the `d` periods whose commands have
-//! been sent but not yet seen,
+//! Integrating the ultra-local model over the `d` periods whose commands are sent but not yet
+//! seen, with `F` held at `F_del_k`:
 //!
 //! ```text
-//! y_pred_k = y_k + h (alpha sum_{i=1..d} u_{k-i} + d F_k)
+//! y_pred_k  = y_k + h sum_{i=1..d} (F_del_k + b_p u_{k-i})
+//!           = y_k + h (d dy_hat_k + b_p sum_{i=1..d} (u_{k-i} - u_{k-1-d}))
+//! dy_pred_k = F_del_k + b_p u_{k-1} = dy_hat_k + b_p (u_{k-1} - u_{k-1-d})
 //! ```
 //!
-//! is what the measurement will show `d` periods from now (for a probe delay: the level now).
-//! The i-PI law then acts on the predicted error:
+//! is what the measurement will show `d` periods from now (for a probe delay: the level now),
+//! and its slope. With `b_p = b`, `y_pred_{k+1} - y_pred_k = h (F + b u_k)`: the predicted
+//! output has no delay, and the plain i-PI runs on it:
 //!
 //! ```text
+//! F_k = dy_pred_k - alpha u_{k-1}            (= F_del_k + (b_p - alpha) u_{k-1})
 //! e_k = yr_k - y_pred_k,   I_k = I_{k-1} + e_k h
 //! u_k = (dyr_k - F_k)/alpha + KP (e_k + I_k/TI)
+//!     = u_{k-1} + (dyr_k - dy_pred_k)/alpha + KP (e_k + I_k/TI)
 //! ```
 //!
-//! evaluated as `ubar_k + (dyr_k - dybar_k)/alpha + KP(...)` with `ubar`, `dybar` the means of
-//! `u_{k-1-d-j}` and `dy_hat_{k-j}` (identical algebra), which for `d = 0` is exactly the plain
-//! [`crate::model_free::ModelFree`] i-PI (tested bit for bit). Anti-windup as there.
+//! with the anti-windup of [`crate::model_free::ModelFree`]. For `d = 0` it *is* that i-PI
+//! (tested bit for bit), so the i-PI rule's gains for a delay-free plant apply.
 //!
-//! With a perfect `alpha = b`, `y_pred_{k+1} - y_pred_k = h (F + alpha u_k)`: the predicted
-//! output sees no delay, so the i-PI's gains can be designed as for a delay-free plant. With
-//! `alpha != b` the prediction is wrong by `h (b - alpha) sum u` and the loop keeps a residual
-//! sensitivity to the delay; the stability of the plain law with delay is the subject of
-//! [`crate::tuning::alpha_ratio_bound`].
+//! `b_p` is the internal model's input gain. `b_p = alpha` is the ultra-local model literally
+//! (then `F_k = dy_hat_k - alpha u_{k-1-d}`, the brief form); but the i-PI rule makes
+//! `alpha >> b` on purpose (noise), and a predictor with `alpha` in place of `b` announces
+//! `alpha/b` times the response the plant will give: measured on the flume at 2 s of probe
+//! delay, that loop is unstable (docs/delay.md). `tidebench tune` therefore sets `b_p` to the
+//! step test's measured input gain `b = K/tau`.
+//!
+//! Why the law keeps `u_{k-1}` as its base and not `u_{k-1-d}`: writing `F` against the
+//! delayed command directly (`u_k = u_{k-1-d} + ...`) splits the command into `d + 1`
+//! interleaved sequences that only the slow cancellation `(1 - b/alpha)` couples; on the
+//! flume, with `alpha >> b`, that form is unstable too.
 //!
 //! # Memory
-//! Fixed capacity, no allocation: `d <=` [`MAX_DELAY_SAMPLES`] (12.7 s at h = 0.1 s); the
-//! command ring holds `2 d + 1` values, the derivative ring `d + 1`.
+//! Fixed capacity, no allocation: `d <=` [`MAX_DELAY_SAMPLES`] (25.4 s at h = 0.1 s), the
+//! command ring holds the last `d + 1` commands.
 
 use crate::derivative::{DerivativeEstimator, Estimator};
 use crate::error::{positive, GainError};
@@ -65,34 +64,38 @@ use crate::{inputs_valid, ControlOutput, Controller, RefSample, Seconds, Steps};
 const CAP: usize = 256;
 
 /// Largest delay [samples] the predictor holds.
-pub const MAX_DELAY_SAMPLES: u32 = ((CAP - 1) / 2) as u32;
+pub const MAX_DELAY_SAMPLES: u32 = (CAP - 2) as u32;
 
 /// The delay-aware i-PI (module doc).
 #[derive(Clone, Debug, PartialEq)]
 pub struct DelayAwareIpi {
     gains: ModelFreeGains,
     delay_samples: u32,
+    predictor_gain_cm_per_s_step: f64,
     estimator: Estimator,
     limits: ActuatorLimits,
     integral_cm_s: f64,
     /// u_k at `head` once update k has committed it; u_{k-i} at `(head + CAP - i) % CAP`.
     u_ring: [i64; CAP],
-    dy_ring: [f64; CAP],
     head: usize,
     u_prev: Steps,
     invalid: u64,
 }
 
 impl DelayAwareIpi {
-    /// Validates the i-PI gains (alpha, KP, TI; TD unused), the delay and the limits.
+    /// Validates the i-PI gains (alpha, KP, TI; TD unused), the delay, the predictor's input
+    /// gain `b_p` [cm s^-1 step^-1] (module doc; `None`: alpha) and the limits.
     pub fn new(
         gains: ModelFreeGains,
         delay_samples: u32,
+        predictor_gain_cm_per_s_step: Option<f64>,
         estimator: Estimator,
         limits: ActuatorLimits,
     ) -> Result<Self, GainError> {
         gains.validate(Kind::IPI)?;
         positive(gains.ti_s, "ti_s")?;
+        let bp = predictor_gain_cm_per_s_step.unwrap_or(gains.alpha_cm_per_s_step);
+        positive(bp, "predictor_gain_cm_per_s_step")?;
         if delay_samples > MAX_DELAY_SAMPLES {
             return Err(GainError::OutOfRange("delay_samples"));
         }
@@ -100,17 +103,22 @@ impl DelayAwareIpi {
         let mut c = Self {
             gains,
             delay_samples,
+            predictor_gain_cm_per_s_step: bp,
             estimator,
             limits,
             integral_cm_s: 0.0,
             u_ring: [0; CAP],
-            dy_ring: [0.0; CAP],
             head: 0,
             u_prev: Steps(0),
             invalid: 0,
         };
         c.reset(Steps(0.clamp(limits.min.0, limits.max.0)), 0.0);
         Ok(c)
+    }
+
+    /// The predictor's input gain b_p [cm s^-1 step^-1].
+    pub fn predictor_gain_cm_per_s_step(&self) -> f64 {
+        self.predictor_gain_cm_per_s_step
     }
 
     /// The delay d the predictor assumes [samples].
@@ -135,12 +143,6 @@ impl DelayAwareIpi {
         self.u_ring[(self.head + CAP - i) % CAP] as f64
     }
 
-    /// dy_hat_{k-j} after pushing dy_hat_k (j = 0 is the newest).
-    #[inline]
-    fn dy_back(&self, j: usize) -> f64 {
-        self.dy_ring[(self.head + CAP - j) % CAP]
-    }
-
     #[inline]
     fn law(&self, base: f64, ff: f64, e: f64, integral: f64) -> f64 {
         let g = &self.gains;
@@ -159,13 +161,14 @@ impl Controller for DelayAwareIpi {
     fn update(&mut self, y_cm: f64, r: RefSample, dt: Seconds) -> ControlOutput {
         let d = self.delay_samples as usize;
         let alpha = self.gains.alpha_cm_per_s_step;
+        let bp = self.predictor_gain_cm_per_s_step;
         if !inputs_valid(y_cm, &r, dt) {
-            // The held command is applied: the history records it, and the derivative ring
-            // repeats its last value, so the delay stays aligned with the plant.
+            // The held command is applied: the history records it, so the delay stays aligned
+            // with the plant.
             self.invalid = self.invalid.saturating_add(1);
             let dy_hat = self.estimator.value();
             self.head = (self.head + 1) % CAP;
-            self.dy_ring[self.head] = dy_hat;
+            let dy_pred = dy_hat + bp * (self.u_back(1) - self.u_back(1 + d));
             let u = self.u_prev;
             self.commit(u);
             return ControlOutput {
@@ -173,35 +176,29 @@ impl Controller for DelayAwareIpi {
                 u_unlimited: u.0 as f64,
                 saturated: false,
                 sample_valid: false,
-                f_hat_cm_per_s: dy_hat - alpha * self.u_back(d + 1),
+                f_hat_cm_per_s: dy_pred - alpha * u.0 as f64,
                 dy_hat_cm_per_s: dy_hat,
             };
         }
         let dy_hat = self.estimator.update(y_cm, dt);
         self.head = (self.head + 1) % CAP;
-        self.dy_ring[self.head] = dy_hat;
-        // Means over one cycle of d + 1: dy_hat_{k-j} and u_{k-1-d-j}, j = 0..d.
-        let (mut dy_sum, mut u_sum) = (0.0, 0.0);
-        for j in 0..=d {
-            dy_sum += self.dy_back(j);
-            u_sum += self.u_back(1 + d + j);
-        }
-        let n = (d + 1) as f64;
-        let (dy_bar, u_bar) = (dy_sum / n, u_sum / n);
-        let f_hat = dy_bar - alpha * u_bar;
+        let u_del = self.u_back(1 + d);
         let mut pending = 0.0;
         for i in 1..=d {
-            pending += self.u_back(i);
+            pending += self.u_back(i) - u_del;
         }
-        let y_pred = y_cm + dt.0 * (alpha * pending + d as f64 * f_hat);
+        let y_pred = y_cm + dt.0 * (d as f64 * dy_hat + bp * pending);
+        let dy_pred = dy_hat + bp * (self.u_back(1) - u_del);
+        let f_hat = dy_pred - alpha * self.u_prev.0 as f64;
         let e = r.y_cm - y_pred;
-        let ff = (r.dy_cm_per_s - dy_bar) / alpha;
+        let ff = (r.dy_cm_per_s - dy_pred) / alpha;
         let integral = self.integral_cm_s + e * dt.0;
-        let mut raw = self.law(u_bar, ff, e, integral);
+        let base = self.u_prev.0 as f64;
+        let mut raw = self.law(base, ff, e, integral);
         let mut lim = self.limits.apply(self.u_prev, raw, dt);
         let deepening = f64::from(lim.direction) * e > 0.0;
         if deepening {
-            raw = self.law(u_bar, ff, e, self.integral_cm_s);
+            raw = self.law(base, ff, e, self.integral_cm_s);
             lim = self.limits.apply(self.u_prev, raw, dt);
         } else if integral.is_finite() {
             self.integral_cm_s = integral;
@@ -219,7 +216,6 @@ impl Controller for DelayAwareIpi {
 
     fn reset(&mut self, u0: Steps, y0_cm: f64) {
         self.u_ring = [u0.0; CAP];
-        self.dy_ring = [0.0; CAP];
         self.head = 0;
         self.u_prev = u0;
         self.integral_cm_s = 0.0;
@@ -302,7 +298,7 @@ mod tests {
             Algebraic::new(2).unwrap().into(),
             Levant::new(1.0, Discretisation::Explicit).unwrap().into(),
         ] {
-            let mut a = DelayAwareIpi::new(G, 0, est.clone(), LIM).unwrap();
+            let mut a = DelayAwareIpi::new(G, 0, None, est.clone(), LIM).unwrap();
             let mut b = ModelFree::new(Kind::IPI, G, est, LIM).unwrap();
             a.reset(Steps(1_000_000), 33.5);
             b.reset(Steps(1_000_000), 33.5);
@@ -319,53 +315,64 @@ mod tests {
         }
     }
 
-    #[test]
-    fn predictor_tracks_a_delayed_integrator_the_plain_ipi_cannot() {
-        // b = alpha: the predictor is exact. 20 samples (2 s) of delay.
-        let b = G.alpha_cm_per_s_step;
-        let mut aware = DelayAwareIpi::new(G, 20, levant(), LIM).unwrap();
-        let aware_err = closed_loop(&mut aware, b, 20, 20_000);
-        let mut plain = ModelFree::new(Kind::IPI, G, levant(), LIM).unwrap();
-        let plain_err = closed_loop(&mut plain, b, 20, 20_000);
-        assert!(aware_err < 0.01, "delay-aware {aware_err}");
-        // b/alpha = 1 > 2 sin(pi/82): the plain i-PI is outside its bound and diverges.
-        assert!(plain_err > 1.0, "plain {plain_err}");
+    fn backward_difference() -> Estimator {
+        Algebraic::new(2).unwrap().into()
     }
 
     #[test]
-    fn predictor_tolerates_an_alpha_error_below_one() {
-        // With Levant's lag in dy_hat the cancellation needs b/alpha below about 1.2 here
-        // (1.3 diverges, see the module doc); the rules keep it far below.
-        for ratio in [0.5, 0.7, 0.9, 1.1] {
-            for (kp, ti) in [(2000.0, 40.0), (500.0, 400.0)] {
-                let g = ModelFreeGains {
-                    kp_steps_per_cm: kp,
-                    ti_s: ti,
-                    ..G
-                };
-                let mut c = DelayAwareIpi::new(g, 20, levant(), LIM).unwrap();
-                let err = closed_loop(&mut c, ratio * G.alpha_cm_per_s_step, 20, 20_000);
-                assert!(err < 0.05, "b/alpha = {ratio}, kp {kp}, ti {ti}: {err}");
-            }
+    fn predictor_removes_the_delay_the_plain_ipi_breaks_down_on() {
+        // The i-PI rule's regime alpha >> b: here alpha = 20 b, so b/alpha = 0.05 is three
+        // times the plain i-PI's bound 2 sin(pi/(4d+2)) = 0.0156 at d = 100 (10 s).
+        let d = 100;
+        let b = G.alpha_cm_per_s_step / 20.0;
+        assert!(b / G.alpha_cm_per_s_step > crate::tuning::alpha_ratio_bound(d as u32));
+        let g = ModelFreeGains {
+            kp_steps_per_cm: 0.04 / G.alpha_cm_per_s_step,
+            ti_s: 100.0,
+            ..G
+        };
+        let mut plain = ModelFree::new(Kind::IPI, g, backward_difference(), LIM).unwrap();
+        let plain_err = closed_loop(&mut plain, b, d, 40_000);
+        let mut aware =
+            DelayAwareIpi::new(g, d as u32, Some(b), backward_difference(), LIM).unwrap();
+        let aware_err = closed_loop(&mut aware, b, d, 40_000);
+        // Broken down: a limit cycle (held by the rate limit) larger than the tide's 0.75 cm.
+        assert!(plain_err > 0.75, "plain {plain_err}");
+        assert!(aware_err < 0.02, "delay-aware {aware_err}");
+    }
+
+    #[test]
+    fn predictor_tolerates_a_predictor_gain_error() {
+        let d = 20;
+        let b = G.alpha_cm_per_s_step / 40.0;
+        let g = ModelFreeGains {
+            kp_steps_per_cm: 0.04 / G.alpha_cm_per_s_step,
+            ti_s: 100.0,
+            ..G
+        };
+        for bp_over_b in [0.7, 1.0, 1.3] {
+            let mut c = DelayAwareIpi::new(g, d, Some(bp_over_b * b), levant(), LIM).unwrap();
+            let err = closed_loop(&mut c, b, d as usize, 40_000);
+            assert!(err < 0.02, "b_p/b = {bp_over_b}: {err}");
         }
     }
 
     #[test]
     fn rejects_a_delay_beyond_the_ring() {
         assert_eq!(
-            DelayAwareIpi::new(G, MAX_DELAY_SAMPLES + 1, levant(), LIM),
+            DelayAwareIpi::new(G, MAX_DELAY_SAMPLES + 1, None, levant(), LIM),
             Err(GainError::OutOfRange("delay_samples"))
         );
-        assert!(DelayAwareIpi::new(G, MAX_DELAY_SAMPLES, levant(), LIM).is_ok());
+        assert!(DelayAwareIpi::new(G, MAX_DELAY_SAMPLES, None, levant(), LIM).is_ok());
         assert_eq!(
-            DelayAwareIpi::new(ModelFreeGains { ti_s: 0.0, ..G }, 1, levant(), LIM),
+            DelayAwareIpi::new(ModelFreeGains { ti_s: 0.0, ..G }, 1, None, levant(), LIM),
             Err(GainError::NonPositive("ti_s"))
         );
     }
 
     #[test]
     fn invalid_sample_holds_the_command_and_keeps_the_history_aligned() {
-        let mut c = DelayAwareIpi::new(G, 3, levant(), LIM).unwrap();
+        let mut c = DelayAwareIpi::new(G, 3, None, levant(), LIM).unwrap();
         c.reset(Steps(1000), 1.0);
         let o1 = c.update(1.0, r(1.2, 0.0), H);
         let o2 = c.update(f64::NAN, r(1.2, 0.0), H);
