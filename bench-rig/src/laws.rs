@@ -2,6 +2,7 @@
 //! allocation on the update path).
 
 use crate::scenario::{ControllerSpec, DerivativeSpec, DiscretisationSpec, LawKind, ReferenceSpec};
+use controller::delay_aware::DelayAwareIpi;
 use controller::derivative::{Algebraic, Discretisation, Estimator, Levant};
 use controller::model_free::{Kind, ModelFree, ModelFreeGains};
 use controller::pi::{Pi, PiGains};
@@ -15,6 +16,7 @@ use wire::{Seconds, Steps};
 pub enum AnyController {
     Pi(Pi),
     ModelFree(ModelFree),
+    DelayAware(DelayAwareIpi),
 }
 
 impl Controller for AnyController {
@@ -22,18 +24,21 @@ impl Controller for AnyController {
         match self {
             AnyController::Pi(c) => c.update(y_cm, r, dt),
             AnyController::ModelFree(c) => c.update(y_cm, r, dt),
+            AnyController::DelayAware(c) => c.update(y_cm, r, dt),
         }
     }
     fn reset(&mut self, u0: Steps, y0_cm: f64) {
         match self {
             AnyController::Pi(c) => c.reset(u0, y0_cm),
             AnyController::ModelFree(c) => c.reset(u0, y0_cm),
+            AnyController::DelayAware(c) => c.reset(u0, y0_cm),
         }
     }
     fn invalid_samples(&self) -> u64 {
         match self {
             AnyController::Pi(c) => c.invalid_samples(),
             AnyController::ModelFree(c) => c.invalid_samples(),
+            AnyController::DelayAware(c) => c.invalid_samples(),
         }
     }
 }
@@ -93,6 +98,20 @@ pub fn build_controller(
             ))
         }
     };
+    if kind == LawKind::IpiDelay {
+        let d = spec
+            .delay_samples
+            .as_ref()
+            .map(|d| *d.get_ref())
+            .unwrap_or(0);
+        let bp = spec
+            .predictor_gain_cm_per_s_step
+            .as_ref()
+            .map(|v| *v.get_ref());
+        return DelayAwareIpi::new(gains, d, bp, estimator, limits)
+            .map(AnyController::DelayAware)
+            .map_err(|e| format!("{}: {e}", spec.name));
+    }
     let k = match kind {
         LawKind::Ip => Kind::IP,
         LawKind::Ipi => Kind::IPI,

@@ -28,3 +28,4 @@ pub mod scenario;
 pub mod summary;
 pub mod sweep;
 pub mod transport;
+pub mod tune;

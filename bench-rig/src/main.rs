@@ -55,6 +55,22 @@ enum Cmd {
     /// Identify the scenario's plant with a step test and print the PI (SIMC, AMIGO) and i-PI
     /// (the documented rule) parameters it gives.
     Design { scenario: Option<PathBuf> },
+    /// Identify the scenario's plant (repeated step tests: FOPDT with its uncertainty) and write
+    /// a scenario with PI (SIMC, AMIGO), i-PI and, with a dead time, delay-aware i-PI
+    /// parameters, which `tidebench check` runs (docs/tuning.md).
+    Tune {
+        scenario: PathBuf,
+        /// Where to write the tuned scenario.
+        #[arg(long)]
+        out: PathBuf,
+        /// Change the plant before tuning, `component.field=factor` (repeatable), e.g.
+        /// `weir.discharge_coefficient=1.3`; kept in the tuned scenario's [plant].
+        #[arg(long = "scale")]
+        scales: Vec<String>,
+        /// Step tests with independent noise seeds (the uncertainty is their spread).
+        #[arg(long, default_value_t = 5)]
+        repeats: u32,
+    },
     /// Locate and name what a model leaves out of a recording, add it, and prove the fit
     /// improves on held-out data (docs/diagnosis.md).
     Diagnose(DiagnoseArgs),
@@ -665,6 +681,24 @@ fn main() -> ExitCode {
                 }
             }
         }
+        Cmd::Tune {
+            scenario,
+            out,
+            scales,
+            repeats,
+        } => {
+            let sc = match load(Some(&scenario)) {
+                Ok(s) => s,
+                Err(c) => return c,
+            };
+            match tune_cmd(&sc, &out, &scales, repeats) {
+                Ok(text) => {
+                    print!("{text}");
+                    ExitCode::SUCCESS
+                }
+                Err(e) => fail(e),
+            }
+        }
         Cmd::Design { scenario } => {
             let sc = match load(scenario.as_deref()) {
                 Ok(s) => s,
@@ -780,6 +814,35 @@ struct LatencyArgs {
 }
 
 mod hil_cli;
+
+fn tune_cmd(
+    sc: &Scenario,
+    out: &Path,
+    scales: &[String],
+    repeats: u32,
+) -> Result<String, BenchError> {
+    use bench_rig::tune;
+    let parsed = scales
+        .iter()
+        .map(|s| tune::parse_scale(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(BenchError::Model)?;
+    let sc = tune::with_scales(sc, &parsed);
+    let t = tune::tune(&sc, repeats)?;
+    let mut command = format!("tidebench tune {}", sc.path.display());
+    for s in scales {
+        command.push_str(&format!(" --scale {s}"));
+    }
+    command.push_str(&format!(" --repeats {repeats} --out {}", out.display()));
+    let text = tune::tuned_scenario_text(&sc, &t, out, &command)?;
+    std::fs::write(out, text).map_err(|source| BenchError::Io {
+        path: out.display().to_string(),
+        source,
+    })?;
+    // What was written must load: a tuned file `check` refuses is a bug, not an output.
+    scenario::load(out)?;
+    Ok(format!("{}wrote {}\n", tune::describe(&t), out.display()))
+}
 
 fn design_report(sc: &Scenario) -> Result<String, BenchError> {
     let plant = summary::plant_for(sc, None)?;

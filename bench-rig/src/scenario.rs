@@ -276,8 +276,16 @@ pub struct LimitsSpec {
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
     pub name: String,
-    /// `pi`, `ip`, `ipi`, `ipd` or `ipid`.
+    /// `pi`, `ip`, `ipi`, `ipd`, `ipid` or `ipi-delay` (the delay-aware i-PI).
     pub kind: Spanned<String>,
+    /// `ipi-delay` only: the loop delay d the predictor assumes [samples of the control
+    /// period] (`tidebench design` / `tune` estimate it from the step test's dead time).
+    #[serde(default)]
+    pub delay_samples: Option<Spanned<u32>>,
+    /// `ipi-delay` only: the predictor's input gain b_p [cm s^-1 step^-1] (default alpha;
+    /// `tidebench tune` writes the measured input gain b = K/tau).
+    #[serde(default)]
+    pub predictor_gain_cm_per_s_step: Option<Spanned<f64>>,
     #[serde(default)]
     pub kp_steps_per_cm: Option<Spanned<f64>>,
     #[serde(default)]
@@ -303,6 +311,8 @@ pub enum LawKind {
     Ipi,
     Ipd,
     Ipid,
+    /// The delay-aware i-PI (controller::delay_aware).
+    IpiDelay,
 }
 
 impl LawKind {
@@ -313,12 +323,16 @@ impl LawKind {
             "ipi" => LawKind::Ipi,
             "ipd" => LawKind::Ipd,
             "ipid" => LawKind::Ipid,
+            "ipi-delay" => LawKind::IpiDelay,
             _ => return None,
         })
     }
     /// Whether the law has an integral term (needs `ti_s`).
     pub fn has_integral(self) -> bool {
-        matches!(self, LawKind::Pi | LawKind::Ipi | LawKind::Ipid)
+        matches!(
+            self,
+            LawKind::Pi | LawKind::Ipi | LawKind::Ipid | LawKind::IpiDelay
+        )
     }
     /// Whether the law has a derivative term (needs `td_s`).
     pub fn has_derivative(self) -> bool {
@@ -601,7 +615,7 @@ fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
             return Err(at(
                 c.kind.span(),
                 "kind",
-                "one of pi, ip, ipi, ipd, ipid",
+                "one of pi, ip, ipi, ipd, ipid, ipi-delay",
                 format!("`{}`", c.kind.get_ref()),
             ));
         };
@@ -652,6 +666,53 @@ fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
             "a positive alpha in cm/(s step)",
             kind.is_model_free(),
         )?;
+        match (&c.delay_samples, kind == LawKind::IpiDelay) {
+            (None, true) => return Err(at(
+                kspan.clone(),
+                "delay_samples",
+                "`delay_samples` (the predictor's delay in control periods) for kind `ipi-delay`",
+                "nothing".into(),
+            )),
+            (Some(d), false) => {
+                return Err(at(
+                    d.span(),
+                    "delay_samples",
+                    &format!("no `delay_samples` for kind `{}`", c.kind.get_ref()),
+                    format!("{}", d.get_ref()),
+                ))
+            }
+            (Some(d), true) if *d.get_ref() > controller::delay_aware::MAX_DELAY_SAMPLES => {
+                return Err(at(
+                    d.span(),
+                    "delay_samples",
+                    &format!(
+                        "at most {} samples",
+                        controller::delay_aware::MAX_DELAY_SAMPLES
+                    ),
+                    format!("{}", d.get_ref()),
+                ))
+            }
+            _ => {}
+        }
+        need(
+            &c.predictor_gain_cm_per_s_step,
+            "predictor_gain_cm_per_s_step",
+            "a positive input gain in cm/(s step)",
+            false,
+        )
+        .or_else(|e| {
+            if kind == LawKind::IpiDelay {
+                c.predictor_gain_cm_per_s_step.as_ref().map_or(Ok(()), |x| {
+                    positive(
+                        x,
+                        "predictor_gain_cm_per_s_step",
+                        "a positive input gain in cm/(s step)",
+                    )
+                })
+            } else {
+                Err(e)
+            }
+        })?;
         match (&c.derivative, kind.is_model_free()) {
             (None, true) => {
                 return Err(at(
