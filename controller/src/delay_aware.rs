@@ -342,6 +342,37 @@ mod tests {
     }
 
     #[test]
+    fn alpha_bound_predicts_where_the_plain_ipi_breaks_down() {
+        // The bound's own setting: a delayed integrator, backward-difference derivative, no
+        // rate limit in the way, error dynamics slow (alpha KP = 0.002 s^-1) so the
+        // cancellation loop is what can break. Band: holds at 0.8 x the bound, breaks at
+        // 1.25 x (the bound is exact for the cancellation loop alone; the PI terms shift it).
+        let lim = ActuatorLimits {
+            min: Steps(-1_000_000_000),
+            max: Steps(1_000_000_000),
+            max_rate_steps_per_s: 1e12,
+        };
+        for d in [10usize, 20, 40] {
+            let bound = crate::tuning::alpha_ratio_bound(d as u32);
+            for (f, holds) in [(0.5, true), (0.8, true), (1.25, false), (2.0, false)] {
+                let b = f * bound * G.alpha_cm_per_s_step;
+                let g = ModelFreeGains {
+                    kp_steps_per_cm: 0.002 / G.alpha_cm_per_s_step,
+                    ti_s: 1000.0,
+                    ..G
+                };
+                let mut c = ModelFree::new(Kind::IPI, g, backward_difference(), lim).unwrap();
+                let err = closed_loop(&mut c, b, d, 40_000);
+                if holds {
+                    assert!(err < 0.1, "d = {d}, b/alpha = {f} x bound: {err}");
+                } else {
+                    assert!(err > 0.75, "d = {d}, b/alpha = {f} x bound: {err}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn predictor_tolerates_a_predictor_gain_error() {
         let d = 20;
         let b = G.alpha_cm_per_s_step / 40.0;
