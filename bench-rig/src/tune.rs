@@ -20,9 +20,10 @@
 //!   control period: delay `d = round(theta/h)` samples, the same rule with only the
 //!   residual `|theta - d h|` as dead time (the predictor removes the rest).
 //!
-//! Thresholds of the tuned controllers are the base scenario's (its first PI's for the PIs,
-//! its first i-PI's that must complete for the i-PIs), so `tidebench check` on the tuned file
-//! asks the retuned controllers to do what the foundation's had to.
+//! Thresholds of the tuned controllers are the base scenario's (its first PI's for the AMIGO
+//! PI, its first model-free controller's that must complete for the i-PIs), so `tidebench
+//! check` on the tuned file asks the retuned controllers to do what the foundation's had to.
+//! The SIMC PI only has to complete (its `tau_c` is the conservative one of `tidebench design`).
 
 use crate::design::{ipi_rule, IpiDesign};
 use crate::identify::{self, Identification, StepTest};
@@ -393,7 +394,11 @@ pub fn tuned_scenario_text(
         toml::Value::Table(m)
     };
     let mut ctrls = Vec::new();
-    for (name, g) in [(SIMC_NAME, t.simc), (AMIGO_NAME, t.amigo)] {
+    // SIMC with tau_c = max(tau, 10 theta)/4 is the conservative rule `tidebench design`
+    // prints; it must complete but is not held to the base PI's tracking gates (docs/tuning.md
+    // shows where it lands). AMIGO is.
+    let none = Thresholds::default();
+    for (name, g, th) in [(SIMC_NAME, t.simc, &none), (AMIGO_NAME, t.amigo, &pi_th)] {
         let mut m = toml::Table::new();
         m.insert("name".into(), toml::Value::String(name.into()));
         m.insert("kind".into(), toml::Value::String("pi".into()));
@@ -401,7 +406,7 @@ pub fn tuned_scenario_text(
         m.insert("ti_s".into(), float(g.ti_s));
         m.insert(
             "thresholds".into(),
-            toml::Value::Table(thresholds_table(&pi_th)),
+            toml::Value::Table(thresholds_table(th)),
         );
         ctrls.push(toml::Value::Table(m));
     }
