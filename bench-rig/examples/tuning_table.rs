@@ -69,7 +69,10 @@ fn main() -> Result<()> {
         "pump.flow_m3_s=0.7",
         "pump.flow_m3_s=1.3",
     ] {
-        let changed = tune::with_scales(&base, &[tune::parse_scale(flag).map_err(anyhow::Error::msg)?]);
+        let changed = tune::with_scales(
+            &base,
+            &[tune::parse_scale(flag).map_err(anyhow::Error::msg)?],
+        );
         let (t_sc, t) = tuned(&changed, &root)?;
         println!(
             "| {flag} | {:.3e} | {} | {} | {} | {} |",
