@@ -36,39 +36,42 @@ static A: Counting = Counting;
 #[test]
 fn the_control_loop_does_not_allocate() {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
-    let sc = scenario::load(&repo.join("scenarios/paper-sinusoid.toml")).unwrap();
-    let reference = bench_rig::laws::build_reference(&sc.file.reference).unwrap();
-    for fidelity in [Fidelity::Reduced, Fidelity::Full] {
-        let plant = plant_for(&sc, None).unwrap().with_fidelity(fidelity);
-        let limits = limits_for(&sc, &plant);
-        let h = Seconds(0.1);
-        let (mut state, u0) = plant.equilibrium(33.5, 1).unwrap();
-        let mut sensors = vec![0.0; plant.sensors().len()];
-        let mut truth = vec![0.0; plant.truth_channels().len()];
-        let y = plant
-            .sensors()
-            .iter()
-            .position(|c| c.name == "probe_inlet")
-            .unwrap();
-        for spec in &sc.file.controllers {
-            let mut c = build_controller(spec, limits).unwrap();
-            c.reset(u0, 33.5);
-            let before = ALLOCS.load(Ordering::SeqCst);
-            for k in 0..200 {
-                let t = Seconds(k as f64 * h.s());
-                plant.sense(&mut state, &mut sensors);
-                plant.truth(&state, &mut truth);
-                let out = c.update(sensors[y], reference.sample(t), h);
-                plant.step(&mut state, out.u, h);
+    // delay-2s: the probe's transport-delay ring and the delay-aware i-PI.
+    for name in ["paper-sinusoid", "delay-2s"] {
+        let sc = scenario::load(&repo.join(format!("scenarios/{name}.toml"))).unwrap();
+        let reference = bench_rig::laws::build_reference(&sc.file.reference).unwrap();
+        for fidelity in [Fidelity::Reduced, Fidelity::Full] {
+            let plant = plant_for(&sc, None).unwrap().with_fidelity(fidelity);
+            let limits = limits_for(&sc, &plant);
+            let h = Seconds(0.1);
+            let (mut state, u0) = plant.equilibrium(33.5, 1).unwrap();
+            let mut sensors = vec![0.0; plant.sensors().len()];
+            let mut truth = vec![0.0; plant.truth_channels().len()];
+            let y = plant
+                .sensors()
+                .iter()
+                .position(|c| c.name == "probe_inlet")
+                .unwrap();
+            for spec in &sc.file.controllers {
+                let mut c = build_controller(spec, limits).unwrap();
+                c.reset(u0, 33.5);
+                let before = ALLOCS.load(Ordering::SeqCst);
+                for k in 0..200 {
+                    let t = Seconds(k as f64 * h.s());
+                    plant.sense(&mut state, &mut sensors);
+                    plant.truth(&state, &mut truth);
+                    let out = c.update(sensors[y], reference.sample(t), h);
+                    plant.step(&mut state, out.u, h);
+                }
+                let after = ALLOCS.load(Ordering::SeqCst);
+                assert_eq!(
+                    after - before,
+                    0,
+                    "{name}: {} at {fidelity:?}: {} allocations in 200 periods",
+                    spec.name,
+                    after - before
+                );
             }
-            let after = ALLOCS.load(Ordering::SeqCst);
-            assert_eq!(
-                after - before,
-                0,
-                "{} at {fidelity:?}: {} allocations in 200 periods",
-                spec.name,
-                after - before
-            );
         }
     }
 }
