@@ -48,6 +48,31 @@ pub struct ScenarioFile {
     /// `[faults]`: plausibility range and `[faults.must_hold]` invariants.
     #[serde(default, rename = "faults")]
     pub fault_settings: Option<crate::faults::FaultSettings>,
+    /// Changes to the model for every run of this scenario (sensor delays, scaled parameters).
+    #[serde(default)]
+    pub plant: Option<PlantSpec>,
+}
+
+/// `[plant]`: the scenario's changes to its model, applied by `summary::plant_for` before
+/// any run, identification or sweep: `sensor_delay_s = { probe_inlet = 2.0 }` sets sensors'
+/// transport delays \[s\]; each `[[plant.scale]]` multiplies `component.field` by `factor`
+/// (as `Plant::with_scaled_parameter`, e.g. a +30 % weir discharge coefficient).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSpec {
+    #[serde(default)]
+    pub sensor_delay_s: std::collections::BTreeMap<String, f64>,
+    #[serde(default)]
+    pub scale: Vec<PlantScale>,
+}
+
+/// One `[[plant.scale]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantScale {
+    pub component: String,
+    pub field: String,
+    pub factor: f64,
 }
 
 /// `[sweep]`: `runs` runs, run i with its own noise seed (scenario seed + i) and each listed
@@ -258,8 +283,16 @@ pub struct LimitsSpec {
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
     pub name: String,
-    /// `pi`, `ip`, `ipi`, `ipd` or `ipid`.
+    /// `pi`, `ip`, `ipi`, `ipd`, `ipid` or `ipi-delay` (the delay-aware i-PI).
     pub kind: Spanned<String>,
+    /// `ipi-delay` only: the loop delay d the predictor assumes [samples of the control
+    /// period] (`tidebench design` / `tune` estimate it from the step test's dead time).
+    #[serde(default)]
+    pub delay_samples: Option<Spanned<u32>>,
+    /// `ipi-delay` only: the predictor's input gain b_p [cm s^-1 step^-1] (default alpha;
+    /// `tidebench tune` writes the measured input gain b = K/tau).
+    #[serde(default)]
+    pub predictor_gain_cm_per_s_step: Option<Spanned<f64>>,
     #[serde(default)]
     pub kp_steps_per_cm: Option<Spanned<f64>>,
     #[serde(default)]
@@ -285,6 +318,8 @@ pub enum LawKind {
     Ipi,
     Ipd,
     Ipid,
+    /// The delay-aware i-PI (controller::delay_aware).
+    IpiDelay,
 }
 
 impl LawKind {
@@ -295,12 +330,16 @@ impl LawKind {
             "ipi" => LawKind::Ipi,
             "ipd" => LawKind::Ipd,
             "ipid" => LawKind::Ipid,
+            "ipi-delay" => LawKind::IpiDelay,
             _ => return None,
         })
     }
     /// Whether the law has an integral term (needs `ti_s`).
     pub fn has_integral(self) -> bool {
-        matches!(self, LawKind::Pi | LawKind::Ipi | LawKind::Ipid)
+        matches!(
+            self,
+            LawKind::Pi | LawKind::Ipi | LawKind::Ipid | LawKind::IpiDelay
+        )
     }
     /// Whether the law has a derivative term (needs `td_s`).
     pub fn has_derivative(self) -> bool {
@@ -602,7 +641,7 @@ fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
             return Err(at(
                 c.kind.span(),
                 "kind",
-                "one of pi, ip, ipi, ipd, ipid",
+                "one of pi, ip, ipi, ipd, ipid, ipi-delay",
                 format!("`{}`", c.kind.get_ref()),
             ));
         };
@@ -653,6 +692,53 @@ fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
             "a positive alpha in cm/(s step)",
             kind.is_model_free(),
         )?;
+        match (&c.delay_samples, kind == LawKind::IpiDelay) {
+            (None, true) => return Err(at(
+                kspan.clone(),
+                "delay_samples",
+                "`delay_samples` (the predictor's delay in control periods) for kind `ipi-delay`",
+                "nothing".into(),
+            )),
+            (Some(d), false) => {
+                return Err(at(
+                    d.span(),
+                    "delay_samples",
+                    &format!("no `delay_samples` for kind `{}`", c.kind.get_ref()),
+                    format!("{}", d.get_ref()),
+                ))
+            }
+            (Some(d), true) if *d.get_ref() > controller::delay_aware::MAX_DELAY_SAMPLES => {
+                return Err(at(
+                    d.span(),
+                    "delay_samples",
+                    &format!(
+                        "at most {} samples",
+                        controller::delay_aware::MAX_DELAY_SAMPLES
+                    ),
+                    format!("{}", d.get_ref()),
+                ))
+            }
+            _ => {}
+        }
+        need(
+            &c.predictor_gain_cm_per_s_step,
+            "predictor_gain_cm_per_s_step",
+            "a positive input gain in cm/(s step)",
+            false,
+        )
+        .or_else(|e| {
+            if kind == LawKind::IpiDelay {
+                c.predictor_gain_cm_per_s_step.as_ref().map_or(Ok(()), |x| {
+                    positive(
+                        x,
+                        "predictor_gain_cm_per_s_step",
+                        "a positive input gain in cm/(s step)",
+                    )
+                })
+            } else {
+                Err(e)
+            }
+        })?;
         match (&c.derivative, kind.is_model_free()) {
             (None, true) => {
                 return Err(at(
@@ -702,6 +788,29 @@ fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
                     col: 1,
                     message: format!("[[compare]] names controller `{name}`, which this scenario does not define"),
                 });
+            }
+        }
+    }
+    if let Some(pl) = &file.plant {
+        let bad = |message: String| ScenarioError::Invalid {
+            path: shown.clone(),
+            line: line_col(text, text.find("[plant").unwrap_or(0)).0,
+            col: 1,
+            message,
+        };
+        for (name, d) in &pl.sensor_delay_s {
+            if !(d.is_finite() && *d >= 0.0) {
+                return Err(bad(format!(
+                    "[plant] sensor_delay_s.{name}: expected a transport delay >= 0 in s, found {d}"
+                )));
+            }
+        }
+        for sc in &pl.scale {
+            if !(sc.factor.is_finite() && sc.factor > 0.0) {
+                return Err(bad(format!(
+                    "[[plant.scale]] {}.{}: expected a finite factor > 0, found {}",
+                    sc.component, sc.field, sc.factor
+                )));
             }
         }
     }
