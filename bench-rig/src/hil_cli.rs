@@ -158,7 +158,8 @@ fn run_one_inner(
     };
     hil::wait_for_token(&session, &keys.alive_controller, what_ctrl, timeout)?;
 
-    let mut scoring = Scoring::create(sc, plant, &label, out_dir)?;
+    let realtime = matches!(a.mode, ModeArg::Realtime);
+    let mut scoring = Scoring::create(sc, plant, &label, out_dir, realtime)?;
     let (ns, nt) = (plant.sensors().len(), plant.truth_channels().len());
     let mut sensors = vec![0.0; ns];
     let mut truth = vec![0.0; nt];

@@ -97,6 +97,17 @@ pub struct RecorderOptions {
 }
 
 impl RecorderOptions {
+    /// Flush every [`BLOCK_ROWS`] rows: for lockstep runs, where one second of run time passes
+    /// in tens of microseconds and a flush per second of run time would cost a fifth of the
+    /// run; a killed lockstep run still keeps all but at most [`BLOCK_ROWS`] rows.
+    pub fn for_lockstep() -> RecorderOptions {
+        RecorderOptions {
+            flush_every_rows: BLOCK_ROWS,
+            flag_column: None,
+            fault_columns: false,
+        }
+    }
+
     /// Flush once per second of run time (control period `h`), at least every row and at most
     /// every [`BLOCK_ROWS`] rows.
     pub fn for_period(h: Seconds) -> RecorderOptions {

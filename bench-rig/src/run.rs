@@ -271,12 +271,14 @@ pub struct Scoring {
 }
 
 impl Scoring {
-    /// Creates `recording-<controller>.csv` in `out_dir`.
+    /// Creates `recording-<controller>.csv` in `out_dir`, flushed once per second of run time
+    /// when `realtime`, every [`crate::recording::BLOCK_ROWS`] rows in lockstep.
     pub fn create(
         sc: &Scenario,
         plant: &Plant,
         controller_name: &str,
         out_dir: &Path,
+        realtime: bool,
     ) -> Result<Scoring, RunError> {
         let h = Seconds(*sc.file.scenario.control_period_s.get_ref());
         let file_name = recording_file_name(controller_name);
@@ -290,7 +292,11 @@ impl Scoring {
         };
         let opts = RecorderOptions {
             fault_columns: faults.is_some(),
-            ..RecorderOptions::for_period(h)
+            ..if realtime {
+                RecorderOptions::for_period(h)
+            } else {
+                RecorderOptions::for_lockstep()
+            }
         };
         let rec = Recorder::create(&path, plant, opts).map_err(|source| RunError::Recording {
             path: path.display().to_string(),
@@ -451,7 +457,7 @@ pub fn run_controller(
         state: p.state,
     };
     let mut ctrl_link = InProcessController { controller: ctrl };
-    let mut scoring = Scoring::create(sc, plant, &spec.name, out_dir)?;
+    let mut scoring = Scoring::create(sc, plant, &spec.name, out_dir, false)?;
     let mut sensors = vec![0.0; plant.sensors().len()];
     let mut truth = vec![0.0; plant.truth_channels().len()];
     if crate::faults::enabled(sc) {
