@@ -210,9 +210,6 @@ impl Rig for Emps {
         }
         Ok(())
     }
-    fn measured(&self) -> Vec<Vec<Vec<f64>>> {
-        self.exps.iter().map(|e| e.y.clone()).collect()
-    }
     fn regimes(&self, _y: &[Vec<f64>], _u: &[f64]) -> Vec<(String, Vec<bool>)> {
         let mut r = vec![
             (

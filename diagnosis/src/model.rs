@@ -130,8 +130,11 @@ pub trait Rig: Sync {
         out: &mut Vec<Vec<Vec<f64>>>,
     ) -> Result<(), SimError>;
     /// The measured values the residual compares against: `meas[e][c][k]` (usually the raw
-    /// channels; the EMPS force model compares against the drive force).
-    fn measured(&self) -> Vec<Vec<Vec<f64>>>;
+    /// channels; the EMPS force model compares against the drive force). Default: the
+    /// experiments' recorded channels.
+    fn measured(&self) -> Vec<Vec<Vec<f64>>> {
+        self.experiments().iter().map(|e| e.y.clone()).collect()
+    }
     /// Named operating regimes as sample masks (level bands, reversals, ...) over all
     /// experiments joined end to end: `y[c]` and `u` are the joined measured channels and input.
     fn regimes(&self, y: &[Vec<f64>], u: &[f64]) -> Vec<(String, Vec<bool>)>;

@@ -284,9 +284,6 @@ impl Rig for Tanks {
         }
         Ok(())
     }
-    fn measured(&self) -> Vec<Vec<Vec<f64>>> {
-        self.exps.iter().map(|e| e.y.clone()).collect()
-    }
     fn regimes(&self, y: &[Vec<f64>], u: &[f64]) -> Vec<(String, Vec<bool>)> {
         let mut r = localise::level_bands(&y[0], "lower-tank level y", "V");
         r.extend(localise::input_regimes(u, "pump input u", 3));
