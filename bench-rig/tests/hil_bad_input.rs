@@ -1,23 +1,13 @@
 //! Acceptance 5 of issue 3: bad frames into a running controller are counted and dropped with a
 //! log line, never answered; a missing peer at start-up is a clear error after a bounded wait.
 
+mod common;
+use common::{command_bytes, exe, repo};
 use hil::zenoh::handlers::FifoChannel;
 use hil::zenoh::Wait;
-use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 use wire::{SensorSample, Status};
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_path_buf()
-}
-
-fn exe(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_BIN_EXE_tidebench")).with_file_name(name)
-}
 
 fn sample(seq: u64, reset: bool, final_sample: bool) -> SensorSample {
     SensorSample {
@@ -171,25 +161,6 @@ fn a_missing_controller_is_a_clear_error_after_a_bounded_wait() {
         "{err}"
     );
     assert!(took < Duration::from_secs(30), "{took:?}");
-}
-
-fn command_bytes(answers: u64, target: i64) -> Vec<u8> {
-    let c = wire::Command {
-        saturated: false,
-        sample_valid: true,
-        holding: false,
-        seq: answers,
-        answers_seq: answers,
-        sent_ns: 1,
-        echo_sent_ns: 1,
-        target_steps: target,
-        u_unlimited_steps: target as f64,
-        f_hat_cm_per_s: 0.0,
-        dy_hat_cm_per_s: 0.0,
-    };
-    let mut b = [0u8; wire::Command::LEN];
-    c.encode(&mut b);
-    b.to_vec()
 }
 
 #[test]

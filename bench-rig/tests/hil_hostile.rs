@@ -7,7 +7,7 @@
 //!   another controller's name, the plant's role), counts it, and never applies it.
 
 mod common;
-use common::repo;
+use common::{command_bytes, exe, repo};
 use hil::zenoh::handlers::FifoChannel;
 use hil::zenoh::Wait;
 use std::path::{Path, PathBuf};
@@ -20,10 +20,6 @@ fn out_dir(tag: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-fn exe(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_BIN_EXE_tidebench")).with_file_name(name)
 }
 
 fn bench_cmd(out: &Path, port: u16) -> Command {
@@ -128,25 +124,6 @@ fn a_flood_of_hostile_frames_leaves_the_lockstep_result_unchanged() {
     assert!(plant_malformed > 0, "{link}");
     assert!(ctrl_refused > 0, "{err}");
     assert!(ctrl_malformed > 0, "{err}");
-}
-
-fn command_bytes(answers: u64, target: i64) -> Vec<u8> {
-    let c = wire::Command {
-        saturated: false,
-        sample_valid: true,
-        holding: false,
-        seq: answers,
-        answers_seq: answers,
-        sent_ns: 1,
-        echo_sent_ns: 1,
-        target_steps: target,
-        u_unlimited_steps: target as f64,
-        f_hat_cm_per_s: 0.0,
-        dy_hat_cm_per_s: 0.0,
-    };
-    let mut b = [0u8; wire::Command::LEN];
-    c.encode(&mut b);
-    b.to_vec()
 }
 
 #[test]

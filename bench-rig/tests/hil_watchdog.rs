@@ -10,7 +10,9 @@
 //! Waits are bounded; nothing here asserts on speed. Run with
 //! `cargo test --release -p bench-rig --test hil_watchdog`.
 
+mod common;
 use bench_rig::recording::readback::{self, Ending};
+use common::{exe, repo};
 use hil::zenoh::handlers::FifoChannel;
 use hil::zenoh::Wait;
 use hil::ChildGuard;
@@ -23,17 +25,6 @@ use wire::{Source, Status};
 const H_S: f64 = 0.05;
 /// Watchdog timeout, control periods.
 const WATCHDOG_PERIODS: u32 = 6;
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .unwrap()
-        .to_path_buf()
-}
-
-fn exe(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_BIN_EXE_tidebench")).with_file_name(name)
-}
 
 fn tmp(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("tidebench-wd-{}-{tag}", std::process::id()));

@@ -31,3 +31,28 @@ pub fn tidebench(args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&o.stderr).into(),
     )
 }
+
+/// A sibling binary of `tidebench` in the same target folder (plant-emulator, controller, ...).
+pub fn exe(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_BIN_EXE_tidebench")).with_file_name(name)
+}
+
+/// An encoded wire command answering sample `answers` with `target` steps.
+pub fn command_bytes(answers: u64, target: i64) -> Vec<u8> {
+    let c = wire::Command {
+        saturated: false,
+        sample_valid: true,
+        holding: false,
+        seq: answers,
+        answers_seq: answers,
+        sent_ns: 1,
+        echo_sent_ns: 1,
+        target_steps: target,
+        u_unlimited_steps: target as f64,
+        f_hat_cm_per_s: 0.0,
+        dy_hat_cm_per_s: 0.0,
+    };
+    let mut b = [0u8; wire::Command::LEN];
+    c.encode(&mut b);
+    b.to_vec()
+}
