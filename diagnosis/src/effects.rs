@@ -48,6 +48,9 @@ pub enum EffectKind {
     SampleTiming,
     /// A standing-wave (seiche) mode of a basin.
     SeicheMode,
+    /// A sensor offset that switches on above one level and off below a lower one (a wetted
+    /// probe that reads high until its film drains).
+    SensorHysteresis,
 }
 
 /// An effect at a named place in a model, with its parameters at their null value.
@@ -109,6 +112,7 @@ impl Effect {
             EffectKind::AsymmetricFriction => "asymmetric friction",
             EffectKind::SampleTiming => "sampling instant offset",
             EffectKind::SeicheMode => "basin seiche mode",
+            EffectKind::SensorHysteresis => "sensor offset with hysteresis",
         }
     }
     /// Port class.
@@ -231,6 +235,28 @@ pub fn sample_later(y: &mut [f64], f: f64) {
     }
 }
 
+/// Sensor offset with hysteresis: `y_m[k] = y[k] + offset s[k]`, with a latch `s` in [0, 1]
+/// switched on when the true level `y` rises above `set` and off when it falls below `reset`:
+/// `s[k] = min(max(s[k-1], S((y[k] - set)/w)), S((y[k] - reset)/w))`, `S` the logistic
+/// function and `w = width` (the smooth surrogate of the relay, so the thresholds have a
+/// gradient; as `w -> 0` it is the relay). `s[0] = 0` (a record starting below `set`).
+/// Null: `offset = 0`. Units: those of `y` (offset, set, reset, width). Valid for `set > reset`
+/// (otherwise the latch is the plain level step `S((y - max)/w)`).
+/// Physics: a level probe whose reading stays high after a high level until the wetted film on
+/// it drains (a capacitive or float probe); hypothesis for rigs where the residual steps at
+/// falling level crossings only after high levels.
+pub fn hysteretic_offset(y: &mut [f64], offset: f64, set: f64, reset: f64, width: f64) {
+    if offset == 0.0 {
+        return;
+    }
+    let sig = |x: f64| 1.0 / (1.0 + (-x / width).exp());
+    let mut s: f64 = 0.0;
+    for v in y.iter_mut() {
+        s = s.max(sig(*v - set)).min(sig(*v - reset));
+        *v += offset * s;
+    }
+}
+
 /// Sensor saturation: `y_m = min(y, y_max)`. Null: `y_max` at its upper bound (above every
 /// reading).
 pub fn saturate(y: &mut [f64], y_max: f64) {
@@ -262,6 +288,18 @@ mod tests {
         let mut x = vec![0.0, 1.0, 2.0, 3.0];
         delay(&mut x, 0.2, 0.1);
         assert_eq!(x, vec![0.0, 0.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn hysteretic_offset_switches_on_high_and_off_low_only() {
+        // up to 8 (above set 7): on; down to 6 (above reset 5): still on; down to 4: off;
+        // back up to 6 (below set): stays off.
+        let mut y = vec![4.0, 6.0, 8.0, 6.0, 4.0, 6.0];
+        hysteretic_offset(&mut y, 0.5, 7.0, 5.0, 0.01);
+        let want = [4.0, 6.0, 8.5, 6.5, 4.0, 6.0];
+        for (a, b) in y.iter().zip(want) {
+            assert!((a - b).abs() < 1e-9, "{y:?}");
+        }
     }
 
     #[test]

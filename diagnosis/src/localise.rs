@@ -41,6 +41,125 @@ pub struct ChannelLocalisation {
     pub whiteness_q20: Vec<f64>,
     /// Integrated autocorrelation time of the residual [samples].
     pub tau_samples: f64,
+    /// Change points: single-sample steps of the residual (see [`residual_steps`]).
+    pub steps: Vec<ResidualStep>,
+}
+
+/// A step of the residual between two consecutive samples of one experiment.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct ResidualStep {
+    /// Experiment index.
+    pub experiment: usize,
+    /// Sample (the one after the step).
+    pub sample: usize,
+    /// Size of the step, `r[k] - r[k-1]` (channel unit).
+    pub size: f64,
+    /// Measured channel value at the step.
+    pub level: f64,
+    /// Whether the measured channel was falling across the step.
+    pub falling: bool,
+}
+
+/// Change points of a residual `r` (one experiment, measured channel `y`): samples whose change
+/// `d[k] = r[k] - r[k-1]` stands out from the changes on both sides of it: `e[k]` is the smaller
+/// (same sign, else 0) of `d[k] - median(d[k-3..k])` and `d[k] - median(d[k+1..=k+3])` (a ramp,
+/// or a transient whose rate the model gets wrong, moves its neighbours too and a kink matches
+/// one side; an isolated jump matches neither), and a step is `|e[k]| > k_sigma * sigma` with
+/// `sigma = 1.4826 MAD(d[k] - median(d[k-3..=k+3]))`, the robust scale (Hampel's median
+/// absolute deviation, consistent for Gaussian changes). A model that lacks a switching effect
+/// (a relay, a latch, a sensor that jumps) leaves such steps; smooth mismatch does not.
+/// Non-finite changes are skipped.
+pub fn residual_steps(experiment: usize, r: &[f64], y: &[f64], k_sigma: f64) -> Vec<ResidualStep> {
+    let n = r.len().min(y.len());
+    if n < 16 {
+        return Vec::new();
+    }
+    let d: Vec<f64> = (0..n)
+        .map(|k| if k == 0 { f64::NAN } else { r[k] - r[k - 1] })
+        .collect();
+    let med = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    // e[k]: the change against the changes before and after it, the smaller of the two
+    // (a kink, where the rate changes, matches one side and gives e ~ 0)
+    let mut e = vec![f64::NAN; n];
+    // scale: the change against all six neighbours' median
+    let mut scale = Vec::with_capacity(n);
+    let mut side = Vec::with_capacity(6);
+    let mut side_median = |range: std::ops::Range<usize>| {
+        side.clear();
+        side.extend(range.map(|j| d[j]).filter(|v| v.is_finite()));
+        if side.len() < 2 {
+            f64::NAN
+        } else {
+            med(&mut side)
+        }
+    };
+    for k in 2..n.saturating_sub(1) {
+        let before = d[k] - side_median(k.saturating_sub(3).max(1)..k);
+        let after = d[k] - side_median(k + 1..(k + 4).min(n));
+        let both = d[k] - side_median(k.saturating_sub(3).max(1)..(k + 4).min(n));
+        if both.is_finite() && d[k].is_finite() {
+            // the neighbourhood median above includes d[k] itself; with six others it moves
+            // by at most one rank, which the robust scale tolerates
+            scale.push(both);
+        }
+        if before.is_finite() && after.is_finite() {
+            e[k] = if before.signum() != after.signum() {
+                0.0
+            } else if before.abs() < after.abs() {
+                before
+            } else {
+                after
+            };
+        }
+    }
+    if scale.len() < 8 {
+        return Vec::new();
+    }
+    let m = med(&mut scale);
+    let mut dev: Vec<f64> = scale.iter().map(|v| (v - m).abs()).collect();
+    let sigma = 1.4826 * med(&mut dev);
+    if sigma <= 0.0 {
+        return Vec::new();
+    }
+    (1..n)
+        .filter(|&k| e[k].is_finite() && e[k].abs() > k_sigma * sigma)
+        .map(|k| ResidualStep {
+            experiment,
+            sample: k,
+            size: e[k],
+            level: y[k],
+            falling: y[k] < y[k - 1],
+        })
+        .collect()
+}
+
+/// Groups of steps by sign of the step and direction of the level: (label, count, median size,
+/// lowest and highest level), largest group first.
+pub fn step_groups(steps: &[ResidualStep]) -> Vec<(String, usize, f64, f64, f64)> {
+    let mut out = Vec::new();
+    for (neg, falling) in [(true, true), (true, false), (false, true), (false, false)] {
+        let mut g: Vec<&ResidualStep> = steps
+            .iter()
+            .filter(|s| (s.size < 0.0) == neg && s.falling == falling)
+            .collect();
+        if g.is_empty() {
+            continue;
+        }
+        g.sort_by(|a, b| a.size.total_cmp(&b.size));
+        let lo = g.iter().map(|s| s.level).fold(f64::INFINITY, f64::min);
+        let hi = g.iter().map(|s| s.level).fold(f64::NEG_INFINITY, f64::max);
+        let label = format!(
+            "{} steps at {} level",
+            if neg { "downward" } else { "upward" },
+            if falling { "falling" } else { "rising" }
+        );
+        out.push((label, g.len(), g[g.len() / 2].size, lo, hi));
+    }
+    out.sort_by(|a, b| b.1.cmp(&a.1));
+    out
 }
 
 /// Integrated autocorrelation time of `x` (see module doc).
@@ -215,6 +334,7 @@ pub fn localise(
             .map(|w| ljung_box(&r[w * n / 10..(w + 1) * n / 10], 20))
             .collect(),
         tau_samples: tau,
+        steps: Vec::new(),
     }
 }
 
@@ -310,6 +430,43 @@ fn ljung_box(x: &[f64], h: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn residual_steps_find_a_jump_at_a_falling_crossing_and_not_a_ramp() {
+        let n = 400;
+        let y: Vec<f64> = (0..n).map(|k| 10.0 - 0.02 * k as f64).collect();
+        // uniform noise (LCG), a slow ramp and a fast transient the model gets the rate of
+        // wrong (smooth mismatch), plus one step of -0.5 at k = 200
+        let mut seed: u64 = 12345;
+        let r: Vec<f64> = (0..n)
+            .map(|k| {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let noise = 0.02 * ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
+                let transient = if (100..110).contains(&k) {
+                    0.08 * (k - 100) as f64
+                } else if k >= 110 {
+                    0.8
+                } else {
+                    0.0
+                };
+                noise + 0.001 * k as f64 + transient + if k >= 200 { -0.5 } else { 0.0 }
+            })
+            .collect();
+        let s = residual_steps(0, &r, &y, 6.0);
+        assert_eq!(s.len(), 1, "{s:?}");
+        assert_eq!(s[0].sample, 200);
+        assert!(s[0].falling && (s[0].size + 0.5).abs() < 0.1);
+        let g = step_groups(&s);
+        assert_eq!(g[0].0, "downward steps at falling level");
+        let smooth: Vec<f64> = r
+            .iter()
+            .enumerate()
+            .map(|(k, v)| if k >= 200 { v + 0.5 } else { *v })
+            .collect();
+        assert!(residual_steps(0, &smooth, &y, 6.0).is_empty());
+    }
 
     #[test]
     fn flags_the_band_where_a_residual_lives() {

@@ -11,6 +11,10 @@ use crate::error::DiagnoseError;
 use crate::localise::{self, ChannelLocalisation, Finding};
 use crate::model::Rig;
 
+/// Threshold of the change-point scan of the baseline residual, in robust sigmas of its
+/// sample-to-sample change.
+const STEP_SIGMAS: f64 = 6.0;
+
 /// The answer to "which physics does the model leave out".
 #[derive(Clone, Debug, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -131,7 +135,23 @@ pub fn build(
         }
         let regimes = rig.regimes(&y, &u);
         let dt = rig.experiments()[0].dt_s(0);
-        localisation.push(localise::localise(&ch.name, &r, &u, dt, &regimes));
+        let mut loc = localise::localise(&ch.name, &r, &u, dt, &regimes);
+        for (e, ex) in rig.experiments().iter().enumerate() {
+            for sg in 0..ex.segment_starts.len() {
+                let rg = ex.segment(sg);
+                let steps = localise::residual_steps(
+                    e,
+                    &base_res.raw[e][c][rg.clone()],
+                    &p.meas[e][c][rg.clone()],
+                    STEP_SIGMAS,
+                );
+                loc.steps.extend(steps.into_iter().map(|mut s| {
+                    s.sample += rg.start;
+                    s
+                }));
+            }
+        }
+        localisation.push(loc);
     }
     let ladder = engine::ladder(&p, &baseline, opts)?;
     let n_base = rig.base_params().len();
@@ -240,6 +260,14 @@ impl Report {
                 "  baseline residual on {name}: RMS {:.4} {unit}; flagged:",
                 l.rms
             );
+            for (label, count, median, lo, hi) in localise::step_groups(&l.steps).iter().take(2) {
+                if *count >= 3 {
+                    let _ = writeln!(
+                        s,
+                        "    steps   {count} {label} (change points, > {STEP_SIGMAS} robust sigma), median {median:+.3} {unit}, at {name} {lo:.2}-{hi:.2} {unit}"
+                    );
+                }
+            }
             for f in l.findings.iter().filter(|f| f.flagged).take(6) {
                 let _ = writeln!(
                     s,

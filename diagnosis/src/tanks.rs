@@ -36,6 +36,10 @@ const N_BASE: usize = 6;
 /// sensor's 0-10 V range, so `k` keeps its Torricelli meaning at mid level.
 const X_REF_V: f64 = 5.0;
 
+/// Width of the smooth latch of the hysteretic sensor offset [V]: about the level's change in
+/// one 4 s sample when it drains, so the surrogate switches within a sample or two.
+const HYSTERESIS_WIDTH_V: f64 = 0.05;
+
 impl Tanks {
     /// The family on recorded experiments (first = estimation, the rest held out; every
     /// experiment after the first starts with its lower level at the first reading and its
@@ -127,6 +131,13 @@ impl Tanks {
                         sample: k,
                     });
                 }
+            }
+        }
+        // the probe's own offset acts on the true level, before its output saturates
+        for (i, eff) in effects.iter().enumerate() {
+            let o = effects::effect_offset(N_BASE, effects, i);
+            if eff.kind == EffectKind::SensorHysteresis {
+                effects::hysteretic_offset(y, th[o], th[o + 1], th[o + 2], HYSTERESIS_WIDTH_V);
             }
         }
         for (i, eff) in effects.iter().enumerate() {
@@ -230,6 +241,23 @@ impl Rig for Tanks {
                 "state",
                 vec![Param::free("beta_lower", "-", 0.0, -0.45, 1.0)],
             ),
+            Effect::new(
+                EffectKind::SensorHysteresis,
+                "lower-tank level sensor (y), reads high after a high level",
+                "output",
+                vec![
+                    Param::free("offset_v", "V", 0.0, -2.0, 2.0),
+                    lvl("set_level_v", 7.0, 3.0, 10.0),
+                    lvl("reset_level_v", 5.0, 1.0, 10.0),
+                ],
+            )
+            .with_starts(vec![
+                vec![0.3, 6.0, 4.0],
+                vec![0.3, 7.0, 5.0],
+                vec![0.3, 8.0, 6.0],
+                vec![-0.3, 6.0, 4.0],
+                vec![-0.3, 8.0, 6.0],
+            ]),
             Effect::new(
                 EffectKind::SensorLag,
                 "lower-tank level sensor (y)",

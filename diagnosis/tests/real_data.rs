@@ -32,6 +32,21 @@ fn cascaded_tanks_names_overflow_and_flags_the_high_band() {
         .find(|f| f.what.contains("level y above") && f.flagged)
         .unwrap();
     assert!(high.flagged, "{high:?}");
+    // the change-point scan finds the probe's isolated steps at falling level: the residual
+    // jumps where the reading drops ~0.4 V within one sample, near 5 V, after high levels
+    let groups = diagnosis::localise::step_groups(&r.localisation[0].steps);
+    let falling = groups
+        .iter()
+        .find(|g| g.0 == "upward steps at falling level")
+        .expect("steps at falling level");
+    assert!(
+        falling.1 >= 5 && falling.3 > 4.0 && falling.4 < 6.0,
+        "{groups:?}"
+    );
+    assert!(
+        effects.iter().any(|e| e.starts_with("sensor saturation")),
+        "{effects:?}"
+    );
     // each rung's effect was admitted with a leading-parameter interval that excluded its
     // null value (the engine's naming rule)
     for rung in &r.ladder {
@@ -47,10 +62,8 @@ fn cascaded_tanks_names_overflow_and_flags_the_high_band() {
     }
     let after = r.heldout_rms_after[0];
     assert!(after < 0.5 * r.heldout_rms_before[0], "{after}");
-    // What the selection rule fixed on the synthetic suite reaches here: better than the best
-    // published black-box model (0.34 V). The bar of 0.30 V is NOT met under this rule
-    // (docs/diagnosis.md gives the number and why).
-    assert!(after < 0.34, "validation RMS {after} V");
+    // the bar, under the selection rule fixed on the synthetic suite
+    assert!(after <= 0.30, "validation RMS {after} V");
     let dir = std::env::temp_dir().join("diag-tanks-test");
     let files = diagnosis::write_outputs(&r, &dir).unwrap();
     assert!(files.iter().all(|f| f.exists()));
