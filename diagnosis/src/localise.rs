@@ -158,7 +158,7 @@ pub fn step_groups(steps: &[ResidualStep]) -> Vec<(String, usize, f64, f64, f64)
         );
         out.push((label, g.len(), g[g.len() / 2].size, lo, hi));
     }
-    out.sort_by(|a, b| b.1.cmp(&a.1));
+    out.sort_by_key(|g| std::cmp::Reverse(g.1));
     out
 }
 
