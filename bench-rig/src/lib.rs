@@ -13,12 +13,14 @@
 //! - [`sweep`]: plant variations and seeds in parallel, partitions and their merge, quantile gates.
 //! - [`replay`]: re-run a controller on a recorded sensor stream, report the first divergence.
 //! - [`report`]: report.html, its figures and the MCAP recordings.
+//! - [`alpha_bound`]: the alpha stability bound against the plain i-PI on the flume (issue 7).
 //! - [`faults`]: fault injection (link, sensor, actuator) as decorators of the transport seam,
 //!   the `[[fault]]` scenario tables, the invariants `check` gates and docs/faults.md's table.
 //!
 //! Architecture invariant: the library knows no wall clock except to report the real-time factor,
 //! and no network; those belong to the binaries.
 
+pub mod alpha_bound;
 pub mod design;
 pub mod faults;
 pub mod identify;

@@ -105,11 +105,17 @@ impl Plant {
                 (SensorKind::Probe { offset_cm, .. }, "offset_cm") => {
                     scale(offset_cm, Rule::Finite)?
                 }
+                (SensorKind::Probe { resolution_cm, .. }, "resolution_mm") => {
+                    scale(resolution_cm, Rule::NonNegative)?
+                }
                 (SensorKind::Potentiometer { noise_sigma_mm, .. }, "noise_sigma_mm") => {
                     scale(noise_sigma_mm, Rule::NonNegative)?
                 }
                 (SensorKind::Potentiometer { offset_mm, .. }, "offset_mm") => {
                     scale(offset_mm, Rule::Finite)?
+                }
+                (SensorKind::Potentiometer { resolution_mm, .. }, "resolution_mm") => {
+                    scale(resolution_mm, Rule::NonNegative)?
                 }
                 (_, "delay_s") => scale(&mut s.delay_s, Rule::NonNegative)?,
                 _ => return Err(unknown(component, field, "a parameter of this sensor")),

@@ -77,3 +77,36 @@ fn bad_delays_are_rejected_with_the_field_named() {
         .expect_err("unknown");
     assert_eq!(e.kind(), K::UnknownParameter);
 }
+
+#[test]
+fn probe_resolution_scales_for_plant_variations() {
+    // `[[plant.scale]] probe_inlet.resolution_mm`: the reading is a multiple of the scaled step.
+    let base = quiet_plant();
+    let fine = base
+        .with_scaled_parameter("probe_inlet", "resolution_mm", 0.01)
+        .unwrap();
+    let i = base
+        .sensors()
+        .iter()
+        .position(|s| s.name == "probe_inlet")
+        .unwrap();
+    let (mut sb, _) = base.equilibrium(33.5012345, 1).unwrap();
+    let (mut sf, _) = fine.equilibrium(33.5012345, 1).unwrap();
+    let (mut yb, mut yf) = (
+        vec![0.0; base.sensors().len()],
+        vec![0.0; fine.sensors().len()],
+    );
+    base.sense(&mut sb, &mut yb);
+    fine.sense(&mut sf, &mut yf);
+    let steps = |y: f64, q: f64| (y / q - (y / q).round()).abs();
+    assert!(steps(yb[i], 0.005) < 1e-6, "{}", yb[i]);
+    assert!(steps(yf[i], 0.00005) < 1e-6, "{}", yf[i]);
+    assert!(
+        steps(yf[i], 0.005) > 1e-3,
+        "the fine reading is off the coarse grid: {}",
+        yf[i]
+    );
+    assert!(base
+        .with_scaled_parameter("probe_inlet", "resolution_mm", -1.0)
+        .is_err());
+}
