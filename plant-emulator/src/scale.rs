@@ -20,7 +20,8 @@ fn unknown(component: &str, field: &str, what: &str) -> ModelError {
 
 impl Plant {
     /// Scale a named parameter for plant variations, e.g. `("inlet", "area_m2", 1.3)`,
-    /// `("weir", "discharge_coefficient", 0.9)`, `("pump", "flow_m3_s", 1.05)`, or a drive
+    /// `("weir", "discharge_coefficient", 0.9)`, `("pump", "flow_m3_s", 1.05)`, a sensor's
+    /// noise sigma, `resolution_mm` (its quantisation step), offset or `delay_s`, or a drive
     /// parameter such as `("drive", "resistance_ohm", 1.1)`. Errors on unknown names or when a
     /// finite factor gives an invalid value (e.g. a negative area). A non-finite factor is
     /// accepted so robustness tests can inject it: the plant then reports
