@@ -34,9 +34,17 @@ fn alpha_bound_predicts_where_the_plain_ipi_breaks_down_on_the_flume() {
     for (delay_s, d) in [(1.0, 10), (2.0, 20), (4.0, 40)] {
         let bp = flume(delay_s, 1e-3);
         assert_eq!(bp.delay_samples, d);
-        // b is measured: within 5 % of the flume's K/tau (5e-6 cm/step over ~107 s).
+        // b is measured; it agrees with the weir's linearisation within 5 %: a step moves the
+        // crest 5e-6 cm (K: the level follows the crest), and the overflow's slope
+        // dQ/dH = 1.5 Q/H (eq. 5 at the pump's 6 L/s) drains both basins (2 + 25.6 m^2),
+        // tau = (Ac + At) / (1.5 Q/H).
+        let head_m = (0.006 / (0.42 * 0.5 * (2.0f64 * 9.81).sqrt())).powf(2.0 / 3.0);
+        let b_lin = 5e-6 / ((2.0 + 25.6) / (1.5 * 0.006 / head_m));
         let b = bp.input_gain_cm_per_s_step;
-        assert!((b / 4.67e-8 - 1.0).abs() < 0.05, "b = {b:e}");
+        assert!(
+            (b / b_lin - 1.0).abs() < 0.05,
+            "b = {b:e}, linearised {b_lin:e}"
+        );
         for (ratio, expected) in [
             (0.5, Verdict::Holds),
             (0.7, Verdict::Holds),
