@@ -267,12 +267,14 @@ pub fn dominant_period_s(x: &[f64], h_s: f64, longest_s: f64) -> f64 {
     let first = ((n as f64 * h_s / longest_s).ceil() as usize).max(1);
     let mut best = (0.0f64, f64::INFINITY);
     for j in first..=n / 2 {
-        let w = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
+        // The bin's phasor e^{i w k} by rotation (one sin_cos per bin, not per sample).
+        let (sw, cw) = (2.0 * std::f64::consts::PI * j as f64 / n as f64).sin_cos();
+        let (mut cs, mut sn) = (1.0f64, 0.0f64);
         let (mut re, mut im) = (0.0, 0.0);
-        for (k, v) in x.iter().enumerate() {
-            let (sn, cs) = (w * k as f64).sin_cos();
+        for v in x {
             re += (v - mean) * cs;
             im += (v - mean) * sn;
+            (cs, sn) = (cs * cw - sn * sw, sn * cw + cs * sw);
         }
         let p = re * re + im * im;
         if p > best.0 {
@@ -297,5 +299,25 @@ impl RowSink for Columns {
             .push(row.truth[self.truth_index] - row.reference.y_cm);
         self.saturated.push(row.out.saturated);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::dominant_period_s;
+
+    #[test]
+    fn dominant_period_finds_a_sinusoid_under_a_slow_drift() {
+        // 4.2 s oscillation on a 480 s tide-like drift, h = 0.1 s, 4800 samples.
+        let x: Vec<f64> = (0..4800)
+            .map(|k| {
+                let t = k as f64 * 0.1;
+                (2.0 * std::f64::consts::PI * t / 4.2).sin()
+                    + 5.0 * (2.0 * std::f64::consts::PI * t / 480.0).sin()
+            })
+            .collect();
+        let p = dominant_period_s(&x, 0.1, 60.0);
+        assert!((p / 4.2 - 1.0).abs() < 0.01, "{p}");
+        assert_eq!(dominant_period_s(&x[..3], 0.1, 60.0), f64::INFINITY);
     }
 }
