@@ -13,9 +13,9 @@
 //!   the drive, its 20 000 step/s top speed included, are the nominal ones);
 //! * `b` measured, not assumed: the step test of [`crate::identify`] on that plant, `b = K/tau`;
 //! * `d` = the probe's delay in control periods, `round(probe_delay_s / h)`. The bound already
-//!   counts the sampled loop's own period and the backward difference; the drive and the
-//!   sea-to-lagoon exchange add a fraction of a period more, which is why the edge sits a little
-//!   below the bound. The step test's FOPDT dead time is not used for `d`: it holds the time the
+//!   counts the sampled loop's own period and the backward difference; what the flume adds
+//!   (most likely the drive reaching each command within its period and the sea-to-lagoon
+//!   exchange) is not counted, and shows as the edge a little below the bound at d = 10. The step test's FOPDT dead time is not used for `d`: it holds the time the
 //!   drive needs to travel the test's 1 mm step at its top speed (about 0.5 s of apparent dead
 //!   time), which the loop's small commands never pay;
 //! * the law: the plain i-PI with a backward-difference derivative (the bound's own setting),
