@@ -1,14 +1,23 @@
 //! Open-loop identification on the plant, the way a lab would do it on the real flume.
 //!
-//! The experiment: start at rest at the operating level, hold the command for `hold_s` (the
-//! spread of the level then is the probe noise sigma), step the command by `step_steps`, and
-//! record the probe for `record_s`. A first-order plus dead time model
+//! The experiment ([`run_step_test`], one driver for every rig, over the small [`StepRig`]
+//! trait as `crate::run::run_loop` is over the transports): optionally bring the level to the
+//! operating level in closed loop until it settles ([`Settle`], the criterion), take the
+//! settled command as u0; hold u0 for `hold_s` (the spread of the level then is the probe noise
+//! sigma), step the command by `step_steps`, and record the probe for `record_s`. A rig already
+//! at rest at the operating level (the emulator's `Plant::equilibrium`, [`PlantRig`]) skips the
+//! approach and holds the command it applies. A first order plus dead time model
 //! y(t) = y0 + K du (1 - exp(-(t - theta)/tau)) for t > theta is fitted to the response by least
 //! squares (theta on a grid of half control periods, tau by golden-section search in log tau, K in
 //! closed form). The ultra-local model's input gain is the initial slope b = K / tau.
+//!
+//! Time comes from the rig's sequence numbers (one sample per control period h, as on the
+//! wire, docs/wire-format.md): a sample that never arrives leaves a hole in the record, counted
+//! in [`Identification::lost_samples`], and the fit uses the samples that did arrive.
 
 use controller::tuning::Fopdt;
-use plant_emulator::Plant;
+use controller::{Controller, RefSample};
+use plant_emulator::{Health, Plant, PlantState};
 use serde::Serialize;
 use wire::{Seconds, Steps};
 
@@ -52,6 +61,11 @@ pub struct Identification {
     pub fit_rms_cm: f64,
     pub u0_steps: i64,
     pub step_steps: i64,
+    /// Samples of the hold and the record that never arrived (holes in the sequence numbers)
+    /// or arrived unusable (a non-finite level).
+    pub lost_samples: u64,
+    /// Closed loop before the hold until the level settled [s] (0: the rig started at rest).
+    pub settle_s: f64,
 }
 
 impl Identification {
@@ -64,46 +78,255 @@ impl Identification {
     }
 }
 
-/// Runs the experiment on `plant`, reading sensor `sensor_index`.
-pub fn step_test(
-    plant: &Plant,
-    sensor_index: usize,
-    test: &StepTest,
-) -> Result<Identification, String> {
-    let (mut state, u0) = plant
-        .equilibrium(test.level_cm, test.seed)
-        .map_err(|e| e.to_string())?;
-    let mut buf = vec![0.0; plant.sensors().len()];
-    let n_hold = (test.hold_s / test.h.s()).round() as usize;
-    let n_rec = (test.record_s / test.h.s()).round() as usize;
-    let mut hold = Vec::with_capacity(n_hold);
-    for _ in 0..n_hold {
-        plant.sense(&mut state, &mut buf);
-        hold.push(buf[sensor_index]);
-        plant.step(&mut state, u0, test.h);
+/// Why an experiment stopped without a result.
+#[derive(Debug, thiserror::Error)]
+pub enum StepError {
+    /// The rig's own failure (a link gone silent, a plant that restarted), in its words.
+    #[error("{0}")]
+    Rig(String),
+    #[error("plant unhealthy during the step test: {0}")]
+    Unhealthy(String),
+    #[error(
+        "the level did not settle at {level_cm} cm within {max_s} s of closed loop (last \
+         {window_s} s in thirds: worst mean level {mean_cm:.4} cm, allowed +-{band_cm} cm; \
+         spread of the mean commands {drift_steps:.0} steps, allowed {max_drift_steps:.0})"
+    )]
+    NotSettled {
+        level_cm: f64,
+        max_s: f64,
+        window_s: f64,
+        mean_cm: f64,
+        band_cm: f64,
+        drift_steps: f64,
+        max_drift_steps: f64,
+    },
+    #[error("{phase}: {got} of {expected} samples arrived, fewer than half; no fit")]
+    TooFewSamples {
+        phase: &'static str,
+        got: usize,
+        expected: usize,
+    },
+    #[error("bad experiment: {0}")]
+    Bad(String),
+}
+
+/// One sample of the controlled level, as the rig delivers it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RigSample {
+    /// The rig's sequence number: one per control period, consecutive when nothing is lost.
+    pub seq: u64,
+    /// Measured controlled level [cm] (non-finite: unusable).
+    pub y_cm: f64,
+    /// The command the rig applied over the period that ended with this sample.
+    pub applied: Steps,
+}
+
+/// A plant the step test can be run on: in process ([`PlantRig`]) or through a link (the
+/// `tidebench` binary's Zenoh rig). Every sample handed out must be answered by exactly one
+/// `apply` before the next `sample`.
+pub trait StepRig {
+    /// The next sample of the controlled level (waits for it on a link).
+    fn sample(&mut self) -> Result<RigSample, StepError>;
+    /// Answers the last sample: hold `target` for the coming period.
+    fn apply(&mut self, target: Steps) -> Result<(), StepError>;
+}
+
+impl<R: StepRig + ?Sized> StepRig for &mut R {
+    fn sample(&mut self) -> Result<RigSample, StepError> {
+        (**self).sample()
     }
-    let target = Steps(u0.0 + test.step_steps);
-    let mut t = Vec::with_capacity(n_rec);
-    let mut y = Vec::with_capacity(n_rec);
-    for k in 0..n_rec {
-        // The command changes at t = 0; the sample at t_k is taken before the period's step.
-        plant.sense(&mut state, &mut buf);
-        t.push(k as f64 * test.h.s());
-        y.push(buf[sensor_index]);
-        let rep = plant.step(&mut state, target, test.h);
-        if rep.health != plant_emulator::Health::Ok {
-            return Err(format!(
-                "plant unhealthy during the step test: {:?}",
-                rep.health
-            ));
+    fn apply(&mut self, target: Steps) -> Result<(), StepError> {
+        (**self).apply(target)
+    }
+}
+
+/// The emulated plant stepped directly, started at rest (`Plant::equilibrium`) at the test's
+/// level with the test's seed.
+pub struct PlantRig<'a> {
+    plant: &'a Plant,
+    state: PlantState,
+    sensor_index: usize,
+    h: Seconds,
+    k: u64,
+    applied: Steps,
+    buf: Vec<f64>,
+}
+
+impl<'a> PlantRig<'a> {
+    pub fn at_rest(
+        plant: &'a Plant,
+        sensor_index: usize,
+        test: &StepTest,
+    ) -> Result<PlantRig<'a>, StepError> {
+        if sensor_index >= plant.sensors().len() {
+            return Err(StepError::Bad(format!("no sensor {sensor_index}")));
+        }
+        let (state, u0) = plant
+            .equilibrium(test.level_cm, test.seed)
+            .map_err(|e| StepError::Bad(e.to_string()))?;
+        Ok(PlantRig {
+            plant,
+            state,
+            sensor_index,
+            h: test.h,
+            k: 0,
+            applied: u0,
+            buf: vec![0.0; plant.sensors().len()],
+        })
+    }
+}
+
+impl StepRig for PlantRig<'_> {
+    fn sample(&mut self) -> Result<RigSample, StepError> {
+        self.plant.sense(&mut self.state, &mut self.buf);
+        Ok(RigSample {
+            seq: self.k,
+            y_cm: self.buf[self.sensor_index],
+            applied: self.applied,
+        })
+    }
+
+    fn apply(&mut self, target: Steps) -> Result<(), StepError> {
+        let rep = self.plant.step(&mut self.state, target, self.h);
+        self.k += 1;
+        self.applied = target;
+        if rep.health != Health::Ok {
+            return Err(StepError::Unhealthy(format!("{:?}", rep.health)));
+        }
+        Ok(())
+    }
+}
+
+/// When the closed-loop approach counts as settled. The last `window_s` of closed loop is cut
+/// in three equal thirds: the mean level of every third is within `band_cm` of the operating
+/// level AND the mean commands of the thirds differ by at most `drift_steps` (the command has
+/// stopped moving: a slow oscillation shows as thirds that differ, even when the window is
+/// centred on one of its peaks). u0 is then the mean command over the window, rounded.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Settle {
+    pub window_s: f64,
+    pub band_cm: f64,
+    pub drift_steps: f64,
+    /// Give up (an error) after this much closed loop [s].
+    pub max_s: f64,
+}
+
+impl Settle {
+    /// The default criterion for a test: a 240 s window (longer than the slow closed-loop mode
+    /// of the Padova PI of Table 3 on this flume, period 2 pi / sqrt(kp b / ti) ~ 200 s with
+    /// b = K/tau from `tidebench tune`), thirds within 0.005 cm (half the model's 0.01 cm probe
+    /// sigma), mean commands within 0.25 % of the step (a u0 off by that biases K by about as
+    /// much, less than the 0.3 % spread of K over in-process repeats), at most 3600 s.
+    pub fn default_for(test: &StepTest) -> Settle {
+        Settle {
+            window_s: 240.0,
+            band_cm: 0.005,
+            drift_steps: 0.0025 * test.step_steps.unsigned_abs() as f64,
+            max_s: 3600.0,
         }
     }
+}
+
+/// The closed-loop approach: the controller that brings the level to the test's level, and
+/// when it has.
+pub struct Approach<'c, C: Controller> {
+    pub controller: &'c mut C,
+    pub settle: Settle,
+}
+
+fn periods(s: f64, h: Seconds) -> u64 {
+    (s / h.s()).round().max(0.0) as u64
+}
+
+/// The experiment on any rig (module doc): the approach if given, the hold, the step, the
+/// record, the fit. A rig at rest is held at the command its first sample says it applies.
+pub fn run_step_test<R: StepRig, C: Controller>(
+    rig: &mut R,
+    test: &StepTest,
+    approach: Option<Approach<'_, C>>,
+) -> Result<Identification, StepError> {
+    let h = test.h;
+    if !(h.s() > 0.0 && h.s().is_finite()) {
+        return Err(StepError::Bad(format!("control period {} s", h.s())));
+    }
+    for (what, v) in [("hold", test.hold_s), ("record", test.record_s)] {
+        if !(v.is_finite() && v >= h.s()) {
+            return Err(StepError::Bad(format!(
+                "{what} time {v} s: needs at least one period"
+            )));
+        }
+    }
+    let n_hold = periods(test.hold_s, h);
+    let n_rec = periods(test.record_s, h);
+    let mut first = rig.sample()?;
+    let mut u0 = first.applied;
+    let mut settle_s = 0.0;
+    if let Some(a) = approach {
+        let (u, last, t) = approach_level(rig, test, first, a)?;
+        u0 = u;
+        settle_s = t;
+        // The settled sample is answered with u0; the hold starts with the next one.
+        rig.apply(u0)?;
+        first = rig.sample()?;
+        if first.seq <= last {
+            return Err(StepError::Rig(format!(
+                "sample {} after sample {last}: the rig restarted",
+                first.seq
+            )));
+        }
+    }
+    // Hold: seq in [hold0, hold0 + n_hold).
+    let hold0 = first.seq;
+    let mut hold = Vec::with_capacity(n_hold as usize);
+    let mut lost = 0u64;
+    let mut s = first;
+    let mut prev: Option<u64> = None;
+    let step_sample = loop {
+        check_order(prev, s.seq)?;
+        if s.seq >= hold0 + n_hold {
+            break s;
+        }
+        if s.y_cm.is_finite() {
+            hold.push(s.y_cm);
+        }
+        prev = Some(s.seq);
+        rig.apply(u0)?;
+        s = rig.sample()?;
+    };
+    lost += n_hold - hold.len() as u64;
+    enough("hold", hold.len(), n_hold)?;
+    // Step and record: seq in [step0, step0 + n_rec), t = (seq - step0) h.
+    let step0 = step_sample.seq;
+    let target = Steps(u0.0 + test.step_steps);
+    let mut t = Vec::with_capacity(n_rec as usize);
+    let mut y = Vec::with_capacity(n_rec as usize);
+    let mut s = step_sample;
+    loop {
+        check_order(prev, s.seq)?;
+        if s.seq >= step0 + n_rec {
+            // A hole at the very end: this sample is past the record; answer it and stop.
+            rig.apply(target)?;
+            break;
+        }
+        if s.y_cm.is_finite() {
+            t.push((s.seq - step0) as f64 * h.s());
+            y.push(s.y_cm);
+        }
+        prev = Some(s.seq);
+        rig.apply(target)?;
+        if s.seq + 1 >= step0 + n_rec {
+            break;
+        }
+        s = rig.sample()?;
+    }
+    lost += n_rec - t.len() as u64;
+    enough("record", t.len(), n_rec)?;
     let y0 = mean(&hold);
     let sigma = (hold.iter().map(|v| (v - y0).powi(2)).sum::<f64>()
         / (hold.len().max(2) - 1) as f64)
         .sqrt();
     let du = test.step_steps as f64;
-    let (k, tau, theta, rms) = fit_fopdt(&t, &y, y0, du, test.h.s());
+    let (k, tau, theta, rms) = fit_fopdt(&t, &y, y0, du, h.s());
     Ok(Identification {
         gain_cm_per_step: k,
         tau_s: tau,
@@ -113,7 +336,127 @@ pub fn step_test(
         fit_rms_cm: rms,
         u0_steps: u0.0,
         step_steps: test.step_steps,
+        lost_samples: lost,
+        settle_s,
     })
+}
+
+fn check_order(prev: Option<u64>, seq: u64) -> Result<(), StepError> {
+    match prev {
+        Some(p) if seq <= p => Err(StepError::Rig(format!(
+            "sample {seq} after sample {p}: the rig restarted or replays old samples"
+        ))),
+        _ => Ok(()),
+    }
+}
+
+fn enough(phase: &'static str, got: usize, expected: u64) -> Result<(), StepError> {
+    if (got as u64) * 2 < expected {
+        Err(StepError::TooFewSamples {
+            phase,
+            got,
+            expected: expected as usize,
+        })
+    } else {
+        Ok(())
+    }
+}
+
+/// Closed loop at the test's level until [`Settle`] holds: returns (u0, seq of the settled
+/// sample, closed-loop time). The settled sample is not yet answered.
+fn approach_level<R: StepRig, C: Controller>(
+    rig: &mut R,
+    test: &StepTest,
+    first: RigSample,
+    a: Approach<'_, C>,
+) -> Result<(Steps, u64, f64), StepError> {
+    let h = test.h;
+    let st = a.settle;
+    if !(st.window_s >= 2.0 * h.s() && st.max_s >= st.window_s && st.band_cm > 0.0) {
+        return Err(StepError::Bad(format!(
+            "settle criterion {st:?}: needs window >= 2 periods, max >= window, band > 0"
+        )));
+    }
+    let n_win = periods(st.window_s, h) as usize;
+    let n_max = periods(st.max_s, h);
+    let r = RefSample {
+        y_cm: test.level_cm,
+        dy_cm_per_s: 0.0,
+    };
+    // Ring of the last n_win (level, command) pairs; allocated once.
+    let mut ring: Vec<(f64, f64)> = Vec::with_capacity(n_win);
+    let mut at = 0usize;
+    a.controller.reset(first.applied, first.y_cm);
+    let mut s = first;
+    let mut prev = first.seq;
+    let mut last = (f64::NAN, 0.0);
+    loop {
+        let dt = Seconds(s.seq.saturating_sub(prev).max(1) as f64 * h.s());
+        let out = a.controller.update(s.y_cm, r, dt);
+        if s.y_cm.is_finite() {
+            let e = (s.y_cm, out.u.0 as f64);
+            if ring.len() < n_win {
+                ring.push(e);
+            } else {
+                ring[at] = e;
+            }
+            at = (at + 1) % n_win;
+        }
+        let elapsed = s.seq - first.seq;
+        if ring.len() == n_win {
+            // Oldest first: ring[at..] then ring[..at], cut in thirds.
+            let (mut ys, mut us) = ([0.0f64; 3], [0.0f64; 3]);
+            let mut ns = [0usize; 3];
+            for i in 0..n_win {
+                let (yv, uv) = ring[(at + i) % n_win];
+                let j = (3 * i / n_win).min(2);
+                ys[j] += yv;
+                us[j] += uv;
+                ns[j] += 1;
+            }
+            let mut worst_cm: f64 = 0.0;
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for j in 0..3 {
+                let n = ns[j].max(1) as f64;
+                let e = ys[j] / n - test.level_cm;
+                if e.abs() > worst_cm.abs() {
+                    worst_cm = e;
+                }
+                lo = lo.min(us[j] / n);
+                hi = hi.max(us[j] / n);
+            }
+            last = (test.level_cm + worst_cm, hi - lo);
+            if worst_cm.abs() <= st.band_cm && hi - lo <= st.drift_steps {
+                let u_mean = us.iter().sum::<f64>() / n_win as f64;
+                return Ok((Steps(u_mean.round() as i64), s.seq, elapsed as f64 * h.s()));
+            }
+        }
+        if elapsed >= n_max {
+            return Err(StepError::NotSettled {
+                level_cm: test.level_cm,
+                max_s: st.max_s,
+                window_s: st.window_s,
+                mean_cm: last.0,
+                band_cm: st.band_cm,
+                drift_steps: last.1,
+                max_drift_steps: st.drift_steps,
+            });
+        }
+        prev = s.seq;
+        rig.apply(out.u)?;
+        s = rig.sample()?;
+        check_order(Some(prev), s.seq)?;
+    }
+}
+
+/// Runs the experiment on the emulated `plant` at rest, reading sensor `sensor_index`.
+pub fn step_test(
+    plant: &Plant,
+    sensor_index: usize,
+    test: &StepTest,
+) -> Result<Identification, String> {
+    let mut rig = PlantRig::at_rest(plant, sensor_index, test).map_err(|e| e.to_string())?;
+    run_step_test::<_, controller::pi::Pi>(&mut rig, test, None).map_err(|e| e.to_string())
 }
 
 fn mean(v: &[f64]) -> f64 {

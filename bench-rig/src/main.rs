@@ -74,6 +74,8 @@ enum Cmd {
         /// Step tests with independent noise seeds (the uncertainty is their spread).
         #[arg(long, default_value_t = 5)]
         repeats: u32,
+        #[command(flatten)]
+        link: tune_link::TuneLinkArgs,
     },
     /// Locate and name what a model leaves out of a recording, add it, and prove the fit
     /// improves on held-out data (docs/diagnosis.md).
@@ -646,12 +648,13 @@ fn main() -> ExitCode {
             out,
             scales,
             repeats,
+            link,
         } => {
             let sc = match load(Some(&scenario)) {
                 Ok(s) => s,
                 Err(c) => return c,
             };
-            match tune_cmd(&sc, &out, &scales, repeats) {
+            match tune_cmd(&sc, &out, &scales, repeats, &link) {
                 Ok(text) => {
                     print!("{text}");
                     ExitCode::SUCCESS
@@ -775,12 +778,14 @@ struct LatencyArgs {
 
 mod diagnose_cli;
 mod hil_cli;
+mod tune_link;
 
 fn tune_cmd(
     sc: &Scenario,
     out: &Path,
     scales: &[String],
     repeats: u32,
+    link: &tune_link::TuneLinkArgs,
 ) -> Result<String, BenchError> {
     use bench_rig::tune;
     let parsed = scales
@@ -788,12 +793,23 @@ fn tune_cmd(
         .map(|s| tune::parse_scale(s))
         .collect::<Result<Vec<_>, _>>()
         .map_err(BenchError::Model)?;
+    let t = match link.transport {
+        TransportArg::InProcess => tune::tune(&tune::with_scales(sc, &parsed), repeats)?,
+        TransportArg::Zenoh if !parsed.is_empty() => {
+            return Err(BenchError::Model(
+                "--scale changes the emulated plant in process; through the link the plant is \
+                 what it is (put a change in the scenario's [plant] for the emulator)"
+                    .into(),
+            ))
+        }
+        TransportArg::Zenoh => tune_link::tune(sc, repeats, link)?,
+    };
     let sc = tune::with_scales(sc, &parsed);
-    let t = tune::tune(&sc, repeats)?;
     let mut command = format!("tidebench tune {}", sc.path.display());
     for s in scales {
         command.push_str(&format!(" --scale {s}"));
     }
+    command.push_str(&link.command_flags());
     command.push_str(&format!(" --repeats {repeats} --out {}", out.display()));
     let text = tune::tuned_scenario_text(&sc, &t, out, &command)?;
     std::fs::write(out, text).map_err(|source| BenchError::Io {

@@ -61,7 +61,7 @@ impl Estimate {
 }
 
 /// The identified FOPDT with its uncertainty.
-#[derive(Clone, Copy, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize)]
 pub struct FopdtEstimate {
     pub gain_cm_per_step: Estimate,
     pub tau_s: Estimate,
@@ -69,9 +69,15 @@ pub struct FopdtEstimate {
     pub input_gain_cm_per_s_step: Estimate,
     pub noise_sigma_cm: Estimate,
     pub fit_rms_cm: Estimate,
+    /// Closed loop before each hold until the level settled (0 for a plant started at rest).
+    pub settle_s: Estimate,
+    /// Samples lost or unusable over every hold and record.
+    pub lost_samples: u64,
     pub repeats: u32,
     pub step_steps: i64,
     pub level_cm: f64,
+    /// Where and how the step tests ran.
+    pub experiment: String,
 }
 
 /// Everything `tune` proposes.
@@ -138,7 +144,8 @@ pub fn parse_scale(s: &str) -> Result<PlantScale, String> {
     })
 }
 
-/// Runs the repeated step test on the scenario's plant (its `[plant]` changes included).
+/// Runs the repeated step test on the scenario's plant (its `[plant]` changes included), in
+/// process, each repeat from rest at the operating level.
 pub fn identify_repeated(
     sc: &Scenario,
     plant: &Plant,
@@ -161,19 +168,37 @@ pub fn identify_repeated(
         let test = StepTest::at(&reduced, sc.operating_level_cm(), seed, h);
         ids.push(identify::step_test(&reduced, idx, &test).map_err(BenchError::Model)?);
     }
+    let est = estimate(&ids, sc.operating_level_cm(), IN_PROCESS)?;
+    Ok((est, ids))
+}
+
+/// How [`identify_repeated`]'s experiments were made (the tuned file's header says it).
+pub const IN_PROCESS: &str = "in process, on the emulated plant at rest";
+
+/// Mean and spread of repeated identifications; `experiment` says how they were made.
+pub fn estimate(
+    ids: &[Identification],
+    level_cm: f64,
+    experiment: &str,
+) -> Result<FopdtEstimate, BenchError> {
+    let first = ids
+        .first()
+        .ok_or_else(|| BenchError::Model("no step test to estimate from".into()))?;
     let col = |f: fn(&Identification) -> f64| Estimate::of(&ids.iter().map(f).collect::<Vec<_>>());
-    let est = FopdtEstimate {
+    Ok(FopdtEstimate {
         gain_cm_per_step: col(|i| i.gain_cm_per_step),
         tau_s: col(|i| i.tau_s),
         delay_s: col(|i| i.delay_s),
         input_gain_cm_per_s_step: col(|i| i.input_gain_cm_per_s_step),
         noise_sigma_cm: col(|i| i.noise_sigma_cm),
         fit_rms_cm: col(|i| i.fit_rms_cm),
-        repeats,
-        step_steps: ids[0].step_steps,
-        level_cm: sc.operating_level_cm(),
-    };
-    Ok((est, ids))
+        settle_s: col(|i| i.settle_s),
+        lost_samples: ids.iter().map(|i| i.lost_samples).sum(),
+        repeats: ids.len() as u32,
+        step_steps: first.step_steps,
+        level_cm,
+        experiment: experiment.to_string(),
+    })
 }
 
 /// Largest |d^2 yr/dt^2| of the scenario's reference, from its exact derivative differenced
@@ -196,8 +221,19 @@ pub fn reference_curvature(sc: &Scenario) -> Result<f64, BenchError> {
 pub fn tune(sc: &Scenario, repeats: u32) -> Result<Tuning, BenchError> {
     let plant = plant_for(sc, None)?;
     let (est, ids) = identify_repeated(sc, &plant, repeats)?;
+    design(sc, &plant, est, &ids[0])
+}
+
+/// The tuning rules (module doc) applied to an identification, however it was made; `first`
+/// is one of its step tests (for u0 and the step size).
+pub fn design(
+    sc: &Scenario,
+    plant: &Plant,
+    est: FopdtEstimate,
+    first: &Identification,
+) -> Result<Tuning, BenchError> {
     let h = *sc.file.scenario.control_period_s.get_ref();
-    let rate = crate::run::limits_for(sc, &plant).max_rate_steps_per_s;
+    let rate = crate::run::limits_for(sc, plant).max_rate_steps_per_s;
     let mean = Identification {
         gain_cm_per_step: est.gain_cm_per_step.mean,
         tau_s: est.tau_s.mean,
@@ -205,7 +241,7 @@ pub fn tune(sc: &Scenario, repeats: u32) -> Result<Tuning, BenchError> {
         input_gain_cm_per_s_step: est.input_gain_cm_per_s_step.mean,
         noise_sigma_cm: est.noise_sigma_cm.mean,
         fit_rms_cm: est.fit_rms_cm.mean,
-        ..ids[0]
+        ..*first
     };
     let f = Fopdt {
         gain_cm_per_step: mean.gain_cm_per_step,
@@ -455,7 +491,8 @@ pub fn tuned_scenario_text(
          # Identification: {} step tests of {} steps at {} cm, h = {} s (mean +- sample std):\n\
          #   K = {:.4e} +- {:.1e} cm/step, tau = {:.2} +- {:.2} s, theta = {:.2} +- {:.2} s,\n\
          #   b = K/tau = {:.4e} +- {:.1e} cm/(s step), noise sigma = {:.4} cm, fit rms = {:.4} cm\n\
-         #   delay estimate d = round(theta/h) = {} samples; reference curvature {:.3e} cm/s^2\n\n{body}",
+         #   delay estimate d = round(theta/h) = {} samples; reference curvature {:.3e} cm/s^2\n\
+         #   experiment: {}; {}\n\n{body}",
         f.repeats,
         f.step_steps,
         f.level_cm,
@@ -472,7 +509,25 @@ pub fn tuned_scenario_text(
         f.fit_rms_cm.mean,
         t.delay_samples,
         t.reference_curvature_cm_per_s2,
+        f.experiment,
+        approach_line(f),
     ))
+}
+
+/// The closed-loop approach and the lost samples, in one line.
+fn approach_line(f: &FopdtEstimate) -> String {
+    let settle = if f.settle_s.mean > 0.0 {
+        format!(
+            "settled in closed loop in {:.1} +- {:.1} s before each hold",
+            f.settle_s.mean, f.settle_s.std
+        )
+    } else {
+        "started at rest".to_string()
+    };
+    format!(
+        "{settle}; {} sample(s) lost over the holds and records",
+        f.lost_samples
+    )
 }
 
 /// A human-readable account of a tuning (what `tidebench tune` prints).
@@ -481,6 +536,7 @@ pub fn describe(t: &Tuning) -> String {
     let mut s = format!(
         "FOPDT ({} step tests, mean +- std): K = {:.4e} +- {:.1e} cm/step, tau = {:.2} +- {:.2} s, \
          theta = {:.2} +- {:.2} s, b = {:.4e} +- {:.1e} cm/(s step), sigma = {:.4} cm\n\
+         experiment: {}; {}\n\
          delay estimate d = round(theta/h) = {} samples (h = {} s)\n\
          PI, SIMC: kp_steps_per_cm = {:.4e}, ti_s = {:.2}\n\
          PI, AMIGO: kp_steps_per_cm = {:.4e}, ti_s = {:.2}\n\
@@ -495,6 +551,8 @@ pub fn describe(t: &Tuning) -> String {
         f.input_gain_cm_per_s_step.mean,
         f.input_gain_cm_per_s_step.std,
         f.noise_sigma_cm.mean,
+        f.experiment,
+        approach_line(f),
         t.delay_samples,
         t.h_s,
         t.simc.kp_steps_per_cm,
