@@ -232,10 +232,14 @@ impl StepRig for ZenohRig {
                     if self.started {
                         self.lost += missing;
                         self.gaps += 1;
-                        eprintln!(
-                            "tune: {missing} sample(s) lost before seq {} (gap reported; the fit uses what arrived)",
-                            s.seq
-                        );
+                        // The first gaps in full, then one line per 1000 (a lossy link must
+                        // not flood the terminal); the total is printed at the end.
+                        if self.gaps <= 10 || self.gaps % 1000 == 0 {
+                            eprintln!(
+                                "tune: {missing} sample(s) lost before seq {} (gap #{}; the fit uses what arrived)",
+                                s.seq, self.gaps
+                            );
+                        }
                     }
                 }
                 _ => continue,
@@ -559,7 +563,7 @@ pub fn tune(sc: &Scenario, repeats: u32, a: &TuneLinkArgs) -> Result<Tuning, Ben
         return Err(setup(f));
     }
     eprintln!(
-        "tune: {repeats} step test(s) through the link in {wall:.1} s wall; {lost} sample(s) lost in {gaps} gap(s)"
+        "tune: {repeats} step test(s) through the link in {wall:.1} s wall; {lost} sample(s) lost in {gaps} gap(s) over the whole experiment (approach included)"
     );
     let who = match a.plant {
         Side::External => "an external plant",
