@@ -542,6 +542,139 @@ pub fn fit_fopdt(t: &[f64], y: &[f64], y0: f64, du: f64, h: f64) -> (f64, f64, f
 mod tests {
     use super::*;
 
+    /// The embedded paper scenario's plant (reduced fidelity), its probe index and its PI.
+    fn flume() -> (Plant, usize, controller::pi::Pi, StepTest) {
+        let sc = crate::scenario::embedded_default().unwrap();
+        let plant = crate::summary::plant_for(&sc, None)
+            .unwrap()
+            .with_fidelity(plant_emulator::Fidelity::Reduced);
+        let idx = plant
+            .sensors()
+            .iter()
+            .position(|c| c.name == "probe_inlet")
+            .unwrap();
+        let spec = sc
+            .file
+            .controllers
+            .iter()
+            .find(|c| c.law_kind() == crate::scenario::LawKind::Pi)
+            .unwrap();
+        let pi = match crate::laws::build_controller(spec, crate::run::limits_for(&sc, &plant))
+            .unwrap()
+        {
+            crate::laws::AnyController::Pi(p) => p,
+            _ => unreachable!("a PI spec builds a PI"),
+        };
+        let test = StepTest::at(&plant, 33.5, 7, Seconds(0.1));
+        (plant, idx, pi, test)
+    }
+
+    #[test]
+    fn a_rig_started_off_the_operating_level_is_settled_in_closed_loop_first() {
+        let (plant, idx, mut pi, test) = flume();
+        // At rest 0.7 cm above the operating level (where the paper's tides start).
+        let start = StepTest {
+            level_cm: 34.2,
+            ..test
+        };
+        let mut rig = PlantRig::at_rest(&plant, idx, &start).unwrap();
+        let settle = Settle::default_for(&test);
+        let id = run_step_test(
+            &mut rig,
+            &test,
+            Some(Approach {
+                controller: &mut pi,
+                settle,
+            }),
+        )
+        .unwrap();
+        let at_rest = step_test(&plant, idx, &test).unwrap();
+        assert!(
+            id.settle_s >= settle.window_s,
+            "settled in {} s",
+            id.settle_s
+        );
+        // u0 is the equilibrium command at the operating level within the criterion's drift
+        // plus the noise of a window mean (the rig at rest starts from the exact one).
+        assert!(
+            (id.u0_steps - at_rest.u0_steps).abs() as f64 <= 2.0 * settle.drift_steps,
+            "u0 {} vs equilibrium {}",
+            id.u0_steps,
+            at_rest.u0_steps
+        );
+        assert!(
+            (id.gain_cm_per_step / at_rest.gain_cm_per_step - 1.0).abs() < 0.02,
+            "K {} vs at rest {}",
+            id.gain_cm_per_step,
+            at_rest.gain_cm_per_step
+        );
+        assert_eq!(id.lost_samples, 0);
+    }
+
+    #[test]
+    fn a_rig_that_never_settles_is_an_error_not_a_hang() {
+        let (plant, idx, mut pi, test) = flume();
+        let mut rig = PlantRig::at_rest(&plant, idx, &test).unwrap();
+        let settle = Settle {
+            band_cm: 1e-9,
+            max_s: 300.0,
+            ..Settle::default_for(&test)
+        };
+        let e = run_step_test(
+            &mut rig,
+            &test,
+            Some(Approach {
+                controller: &mut pi,
+                settle,
+            }),
+        )
+        .unwrap_err();
+        assert!(matches!(e, StepError::NotSettled { .. }), "{e}");
+    }
+
+    /// A link that loses every sample whose seq is 3 mod `every` (the plant then holds its
+    /// command, as the wire's plant does).
+    struct Lossy<R> {
+        inner: R,
+        every: u64,
+    }
+
+    impl<R: StepRig> StepRig for Lossy<R> {
+        fn sample(&mut self) -> Result<RigSample, StepError> {
+            loop {
+                let s = self.inner.sample()?;
+                if s.seq % self.every != 3 {
+                    return Ok(s);
+                }
+                self.inner.apply(s.applied)?;
+            }
+        }
+        fn apply(&mut self, target: Steps) -> Result<(), StepError> {
+            self.inner.apply(target)
+        }
+    }
+
+    #[test]
+    fn lost_samples_are_counted_and_the_fit_uses_the_rest() {
+        let (plant, idx, _, test) = flume();
+        let every = 10;
+        let mut rig = Lossy {
+            inner: PlantRig::at_rest(&plant, idx, &test).unwrap(),
+            every,
+        };
+        let id = run_step_test::<_, controller::pi::Pi>(&mut rig, &test, None).unwrap();
+        let n = ((test.hold_s + test.record_s) / test.h.s()).round() as u64;
+        let expected = (0..n).filter(|k| k % every == 3).count() as u64;
+        assert_eq!(id.lost_samples, expected);
+        let full = step_test(&plant, idx, &test).unwrap();
+        assert!(
+            (id.gain_cm_per_step / full.gain_cm_per_step - 1.0).abs() < 0.01,
+            "K {} vs {}",
+            id.gain_cm_per_step,
+            full.gain_cm_per_step
+        );
+    }
+
     #[test]
     fn fit_recovers_a_noise_free_fopdt() {
         let h = 0.1;

@@ -234,7 +234,7 @@ impl StepRig for ZenohRig {
                         self.gaps += 1;
                         // The first gaps in full, then one line per 1000 (a lossy link must
                         // not flood the terminal); the total is printed at the end.
-                        if self.gaps <= 10 || self.gaps % 1000 == 0 {
+                        if self.gaps <= 10 || self.gaps.is_multiple_of(1000) {
                             eprintln!(
                                 "tune: {missing} sample(s) lost before seq {} (gap #{}; the fit uses what arrived)",
                                 s.seq, self.gaps

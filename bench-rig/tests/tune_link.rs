@@ -71,12 +71,7 @@ fn field(stdout: &str, name: &str) -> (f64, f64) {
     let mut it = rest.split_whitespace();
     let mean: f64 = it.next().unwrap().parse().unwrap();
     assert_eq!(it.next(), Some("+-"), "{line}");
-    let std: f64 = it
-        .next()
-        .unwrap()
-        .trim_end_matches(',')
-        .parse()
-        .unwrap();
+    let std: f64 = it.next().unwrap().trim_end_matches(',').parse().unwrap();
     (mean, std)
 }
 
@@ -208,7 +203,12 @@ fn samples_lost_on_the_link_are_reported_and_the_fit_uses_what_arrived() {
         dir.join("in.toml").to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{stderr2}");
-    assert_agree(&stdout, &inproc, 0.1, "paper-ebb with 5 % of the samples dropped");
+    assert_agree(
+        &stdout,
+        &inproc,
+        0.1,
+        "paper-ebb with 5 % of the samples dropped",
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -221,8 +221,8 @@ fn a_dead_plant_is_a_clear_error_naming_its_key_not_a_hang() {
         let port = hil::free_loopback_port().unwrap();
         // The "plant": a router on loopback that never publishes a sample; with its liveliness
         // token (a hung plant) or without (nothing there).
-        let session = hil::open(hil::config::loopback(hil::config::Role::Listen, port).unwrap())
-            .unwrap();
+        let session =
+            hil::open(hil::config::loopback(hil::config::Role::Listen, port).unwrap()).unwrap();
         let token = alive_but_silent.then(|| {
             session
                 .liveliness()
@@ -262,7 +262,10 @@ fn a_dead_plant_is_a_clear_error_naming_its_key_not_a_hang() {
             stderr.contains("error:") && stderr.contains(&format!("`{key}`")),
             "the error must name `{key}`:\n{stderr}"
         );
-        assert!(!dir.join("never.toml").exists(), "no tuned file from no data");
+        assert!(
+            !dir.join("never.toml").exists(),
+            "no tuned file from no data"
+        );
         eprintln!("dead plant (token {alive_but_silent}): error after {took:?}");
         drop(token);
         let _ = session.close().wait();
