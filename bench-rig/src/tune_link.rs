@@ -471,7 +471,16 @@ pub fn tune(sc: &Scenario, repeats: u32, a: &TuneLinkArgs) -> Result<Tuning, Ben
     }
     let cfg = hil::config::choose(a.zenoh_config.as_deref(), hil::config::Role::Connect, port)
         .map_err(setup)?;
-    let session = hil::open(cfg).map_err(setup)?;
+    let session = hil::open(cfg).map_err(|e| {
+        let at = match &a.zenoh_config {
+            Some(f) => format!("through {}", f.display()),
+            None => format!("on tcp/127.0.0.1:{port}"),
+        };
+        setup(format!(
+            "cannot reach the plant {at} (nothing serves `{}`): {e}",
+            keys.sample
+        ))
+    })?;
     let samples = session
         .declare_subscriber(keys.sample.clone())
         .with(FifoChannel::new(1024))

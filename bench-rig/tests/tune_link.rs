@@ -216,16 +216,16 @@ fn samples_lost_on_the_link_are_reported_and_the_fit_uses_what_arrived() {
 fn a_dead_plant_is_a_clear_error_naming_its_key_not_a_hang() {
     let base = repo().join("scenarios/paper-ebb.toml");
     let dir = tmp("tune-link-dead");
-    for alive_but_silent in [true, false] {
-        let prefix = format!("tidebench/dead{}", u8::from(alive_but_silent));
+    // (router there, plant's liveliness token there): a hung plant (alive, silent), a router
+    // with no plant behind it, and nothing listening at all.
+    for (router, token) in [(true, true), (true, false), (false, false)] {
+        let prefix = format!("tidebench/dead{}{}", u8::from(router), u8::from(token));
         let port = hil::free_loopback_port().unwrap();
-        // The "plant": a router on loopback that never publishes a sample; with its liveliness
-        // token (a hung plant) or without (nothing there).
-        let session =
-            hil::open(hil::config::loopback(hil::config::Role::Listen, port).unwrap()).unwrap();
-        let token = alive_but_silent.then(|| {
-            session
-                .liveliness()
+        let session = router.then(|| {
+            hil::open(hil::config::loopback(hil::config::Role::Listen, port).unwrap()).unwrap()
+        });
+        let tok = session.as_ref().filter(|_| token).map(|s| {
+            s.liveliness()
                 .declare_token(format!("{prefix}/alive/plant"))
                 .wait()
                 .unwrap()
@@ -253,22 +253,27 @@ fn a_dead_plant_is_a_clear_error_naming_its_key_not_a_hang() {
         );
         assert_eq!(code, 3, "{stdout}\n{stderr}");
         assert!(!stderr.contains("panicked"), "{stderr}");
-        let key = if alive_but_silent {
-            format!("{prefix}/sample")
-        } else {
+        let key = if router && !token {
             format!("{prefix}/alive/plant")
+        } else {
+            format!("{prefix}/sample")
         };
         assert!(
             stderr.contains("error:") && stderr.contains(&format!("`{key}`")),
-            "the error must name `{key}`:\n{stderr}"
+            "router {router}, token {token}: the error must name `{key}`:\n{stderr}"
         );
+        if token {
+            assert!(stderr.contains("is still there"), "{stderr}");
+        }
         assert!(
             !dir.join("never.toml").exists(),
             "no tuned file from no data"
         );
-        eprintln!("dead plant (token {alive_but_silent}): error after {took:?}");
-        drop(token);
-        let _ = session.close().wait();
+        eprintln!("dead plant (router {router}, token {token}): error after {took:?}");
+        drop(tok);
+        if let Some(s) = session {
+            let _ = s.close().wait();
+        }
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
