@@ -812,11 +812,18 @@ fn tune_cmd(
     command.push_str(&link.command_flags());
     command.push_str(&format!(" --repeats {repeats} --out {}", out.display()));
     let text = tune::tuned_scenario_text(&sc, &t, out, &command)?;
+    // What is written must load: a tuned file `check` refuses is not an output (e.g. an
+    // identification too short for the rules: a zero dead time gives AMIGO no finite gain).
+    if let Err(e) = scenario::parse(&text, out) {
+        eprint!("{}", tune::describe(&t));
+        return Err(BenchError::Model(format!(
+            "the tuned scenario would not load, not written: {e}"
+        )));
+    }
     std::fs::write(out, text).map_err(|source| BenchError::Io {
         path: out.display().to_string(),
         source,
     })?;
-    // What was written must load: a tuned file `check` refuses is a bug, not an output.
     scenario::load(out)?;
     Ok(format!("{}wrote {}\n", tune::describe(&t), out.display()))
 }

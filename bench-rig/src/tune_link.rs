@@ -587,5 +587,12 @@ pub fn tune(sc: &Scenario, repeats: u32, a: &TuneLinkArgs) -> Result<Tuning, Ben
         spec.name
     );
     let est = tune::estimate(&ids, sc.operating_level_cm(), &experiment)?;
+    if test.record_s < 3.0 * est.tau_s.mean {
+        eprintln!(
+            "tune: warning: the record ({} s) is shorter than 3 tau ({:.0} s): tau and K are poorly determined",
+            test.record_s,
+            3.0 * est.tau_s.mean
+        );
+    }
     tune::design(sc, &plant, est, &ids[0])
 }
