@@ -1,5 +1,6 @@
 //! Nothing allocates on the real-time path: a counting global allocator sees zero allocations
-//! across controller updates and plant steps (both fidelities) once they are built.
+//! across controller updates and plant steps (both fidelities, both sea-basin models) once they
+//! are built.
 
 use bench_rig::laws::build_controller;
 use bench_rig::run::limits_for;
@@ -36,8 +37,9 @@ static A: Counting = Counting;
 #[test]
 fn the_control_loop_does_not_allocate() {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
-    // delay-2s: the probe's transport-delay ring and the delay-aware i-PI.
-    for name in ["paper-sinusoid", "delay-2s"] {
+    // delay-2s: the probe's transport-delay ring and the delay-aware i-PI; saint-venant-sinusoid:
+    // the Saint-Venant sea basin in place of the two volumes.
+    for name in ["paper-sinusoid", "delay-2s", "saint-venant-sinusoid"] {
         let sc = scenario::load(&repo.join(format!("scenarios/{name}.toml"))).unwrap();
         let reference = bench_rig::laws::build_reference(&sc.file.reference).unwrap();
         for fidelity in [Fidelity::Reduced, Fidelity::Full] {

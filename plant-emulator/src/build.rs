@@ -8,8 +8,10 @@ use toml::Spanned;
 use crate::drive::{Drive, DriveSpec};
 use crate::error::{ModelError, ModelErrorKind as K};
 use crate::hydraulics::{Element, ElementKind, Network, ReservoirP, VolumeP};
-use crate::model::{line_col, Name, Num, RawModel};
+use crate::model::{line_col, Name, Num, RawModel, RawSea};
 use crate::plant::{ChannelInfo, Fidelity, Plant, Solver};
+use crate::saint_venant::{SaintVenantConfig, MAX_CELLS};
+use crate::sea::{Sea, SeaSpec, DEFAULT_CELLS};
 use crate::sensors::{Sensor, SensorKind};
 
 /// Default laminar/turbulent transition head of an orifice, m.
@@ -439,6 +441,11 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
         }
     };
 
+    let sea = match &raw.sea {
+        None => None,
+        Some(sea) => sea_spec(&cx, sea)?.map(|spec| (spec, cx.at(&sea.model))),
+    };
+
     let net = Network {
         volumes,
         reservoirs,
@@ -484,7 +491,7 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
         unit: "A",
     });
 
-    Ok(Plant {
+    let mut plant = Plant {
         name: raw.model.name.clone(),
         fidelity,
         net,
@@ -495,7 +502,102 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
         truth_full,
         solver,
         finite: true,
-    })
+        sea: None,
+    };
+    if let Some((spec, at)) = sea {
+        plant.sea =
+            Some(Sea::build(&plant, spec).map_err(|e| crate::sea::not_buildable(origin, at, &e))?);
+    }
+    Ok(plant)
+}
+
+/// The `[sea]` table: `None` for the two volumes, the channel's spec for `"saint-venant"`.
+fn sea_spec(cx: &Ctx<'_>, sea: &RawSea) -> Result<Option<SeaSpec>, ModelError> {
+    let model = sea.model.get_ref().as_str();
+    let two_volume = match model {
+        "two-volume" => true,
+        "saint-venant" => false,
+        other => {
+            return Err(ModelError::new(
+                K::InvalidValue,
+                cx.origin,
+                cx.at(&sea.model),
+                "sea.model",
+                "\"two-volume\" or \"saint-venant\"",
+                format!("{other:?}"),
+            ))
+        }
+    };
+    if two_volume {
+        let extra = [
+            sea.cells.as_ref().map(|c| ("sea.cells", cx.at(c))),
+            sea.manning_n_s_m13
+                .as_ref()
+                .map(|c| ("sea.manning_n_s_m13", cx.at(c))),
+            sea.cfl.as_ref().map(|c| ("sea.cfl", cx.at(c))),
+        ];
+        if let Some((field, at)) = extra.into_iter().flatten().next() {
+            return Err(ModelError::new(
+                K::InvalidValue,
+                cx.origin,
+                at,
+                field,
+                "no channel parameter with model = \"two-volume\"",
+                "a channel parameter",
+            ));
+        }
+        return Ok(None);
+    }
+    let cells = match &sea.cells {
+        None => DEFAULT_CELLS,
+        Some(c) => {
+            let n = *c.get_ref();
+            let ok = usize::try_from(n)
+                .ok()
+                .filter(|n| (3..=MAX_CELLS).contains(n));
+            ok.ok_or_else(|| {
+                ModelError::new(
+                    K::InvalidValue,
+                    cx.origin,
+                    cx.at(c),
+                    "sea.cells",
+                    format!(
+                        "a whole number of cells in 3..={MAX_CELLS} (at least one per section)"
+                    ),
+                    n.to_string(),
+                )
+            })?
+        }
+    };
+    let manning_n_s_m13 = cx.opt(
+        "sea.manning_n_s_m13",
+        &sea.manning_n_s_m13,
+        SaintVenantConfig::default().manning_n_s_m13,
+        Rule::NonNegative,
+        "a Manning coefficient >= 0 in s m^-1/3",
+    )?;
+    let cfl = cx.opt(
+        "sea.cfl",
+        &sea.cfl,
+        SaintVenantConfig::default().cfl,
+        Rule::Positive,
+        "a Courant number in (0, 0.7]",
+    )?;
+    if cfl > 0.7 {
+        return Err(ModelError::new(
+            K::InvalidValue,
+            cx.origin,
+            sea.cfl.as_ref().and_then(|c| cx.at(c)),
+            "sea.cfl",
+            "a Courant number in (0, 0.7]",
+            format!("{cfl:?}"),
+        ));
+    }
+    Ok(Some(SeaSpec {
+        cells,
+        manning_n_s_m13,
+        cfl,
+    }))
 }
 
 fn build_drive(cx: &Ctx<'_>, d: &Spanned<crate::model::RawDrive>) -> Result<Drive, ModelError> {

@@ -20,7 +20,9 @@
 //! - `plant`: [`Plant`], [`PlantState`], stepping, equilibrium, sensing, truth.
 //! - `error`: [`ModelError`], [`PlantError`].
 //! - [`saint_venant`]: optional 1-D shallow-water channel of the sea basin and lagoon, a
-//!   higher-fidelity second opinion on the two volumes (offline; the default is unchanged).
+//!   higher-fidelity second opinion on the two volumes, offline (crest-forced) or in the loop.
+//! - `sea`: the model file's `[sea]` choice; couples the channel into [`Plant::step`] in place
+//!   of the two volumes (the default, unchanged, when there is no `[sea]`).
 //! - `rapier_drive` (feature `rapier`): the weir drive as rigid multibody in rapier3d-f64, an
 //!   offline cross-check of the lumped drive (backlash, friction, end stops).
 //!
@@ -47,6 +49,7 @@ mod plant;
 pub mod rapier_drive;
 pub mod saint_venant;
 mod scale;
+mod sea;
 mod sensors;
 pub mod stepper;
 

@@ -7,7 +7,8 @@
 //! (`pulse_generator` -> `stepper` + `driver` -> `worm_gear` -> `lead_screw` -> `end_stops`,
 //! with `load` the torque the chain reflects back). Connections are by name: `from`/`to` on
 //! flow elements, `volume` on weirs and probes, `drive` on weirs, `crest` (a weir) on
-//! potentiometers. See models/padova-flume.toml for the nominal model with provenance.
+//! potentiometers. An optional `[sea]` table picks the sea-basin model (src/sea.rs).
+//! See models/padova-flume.toml for the nominal model with provenance.
 
 use serde::Deserialize;
 use toml::Spanned;
@@ -42,6 +43,8 @@ pub(crate) struct RawModel {
     pub potentiometer: Vec<RawPotentiometer>,
     #[serde(default)]
     pub drive: Option<Spanned<RawDrive>>,
+    #[serde(default)]
+    pub sea: Option<RawSea>,
 }
 
 /// Component kinds, i.e. the allowed top-level tables (used to classify unknown kinds).
@@ -56,6 +59,7 @@ pub(crate) const ROOT_KEYS: &[&str] = &[
     "probe",
     "potentiometer",
     "drive",
+    "sea",
 ];
 
 #[derive(Debug, Deserialize)]
@@ -72,6 +76,19 @@ pub(crate) struct RawSolver {
     pub max_substep_s: Option<Num>,
     pub motor_substep_s: Option<Num>,
     pub max_dt_s: Option<Num>,
+}
+
+/// `[sea]`: which sea-basin model `Plant::step` integrates (src/sea.rs).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawSea {
+    pub model: Name,
+    #[serde(default)]
+    pub cells: Option<Spanned<i64>>,
+    #[serde(default)]
+    pub manning_n_s_m13: Option<Num>,
+    #[serde(default)]
+    pub cfl: Option<Num>,
 }
 
 #[derive(Debug, Deserialize)]

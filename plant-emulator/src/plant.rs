@@ -4,7 +4,9 @@
 //! sub-steps. In each, the drive is advanced first over the whole sub-step (reduced: pulse
 //! bookkeeping; full: the motor RK4 at `motor_substep_s`), then the hydraulics take one RK4 step
 //! with the crest travel linearly interpolated between its values at the start and the end of the
-//! sub-step (stage times 0, h/2, h/2, h use travel at 0, midpoint, midpoint, end).
+//! sub-step (stage times 0, h/2, h/2, h use travel at 0, midpoint, midpoint, end). With
+//! `[sea] model = "saint-venant"` the hydraulics of each sub-step are the channel's instead
+//! (src/sea.rs), which sub-steps again as its CFL needs.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -13,6 +15,7 @@ use rand_distr::{Distribution, StandardNormal};
 use crate::drive::{self, Drive, Pulses};
 use crate::error::PlantError;
 use crate::hydraulics::{weir_flow_m3_s, ElementKind, Network, Scratch};
+use crate::saint_venant::{BasinFault, SaintVenantBasin, SaintVenantState};
 use crate::sensors::{quantise, DelayLine, Sensor, SensorKind};
 use crate::stepper::MotorState;
 use crate::{Seconds, Steps};
@@ -85,6 +88,8 @@ pub struct Plant {
     pub(crate) solver: Solver,
     /// All parameters finite (false after scaling by a non-finite factor).
     pub(crate) finite: bool,
+    /// The Saint-Venant channel in place of the two volumes (`[sea]`), `None` for the default.
+    pub(crate) sea: Option<crate::sea::Sea>,
 }
 
 /// The evolving state (owned by the caller).
@@ -104,6 +109,8 @@ pub struct PlantState {
     scratch: Scratch,
     /// One transport-delay history per sensor (sensors.rs).
     delays: Vec<DelayLine>,
+    /// The channel's cells when the plant runs the Saint-Venant sea basin.
+    cells: Option<SaintVenantState>,
 }
 
 impl PlantState {
@@ -115,9 +122,19 @@ impl PlantState {
     pub fn health(&self) -> Health {
         self.health
     }
-    /// Level of every volume, m, in model order.
+    /// Level of every volume, m, in model order. With the Saint-Venant sea basin: the level
+    /// of the cell each volume's probe reads (`SaintVenantBasin::cell_of_volume`).
     pub fn level_m(&self) -> &[f64] {
         &self.level_m
+    }
+    /// The Saint-Venant channel's state (cell depths, face discharges), `None` for the two
+    /// volumes.
+    pub fn cells(&self) -> Option<&SaintVenantState> {
+        self.cells.as_ref()
+    }
+    /// Depth of every Saint-Venant cell, m, weir wall first; empty for the two volumes.
+    pub fn cell_level_m(&self) -> &[f64] {
+        self.cells.as_ref().map_or(&[], |c| &c.level_m)
     }
     /// Stored volume of every reservoir, m^3.
     pub fn reservoir_volume_m3(&self) -> &[f64] {
@@ -162,6 +179,11 @@ impl Plant {
     /// Model name.
     pub fn name(&self) -> &str {
         &self.name
+    }
+    /// The Saint-Venant channel the plant integrates in place of the two volumes, when its model
+    /// file says `[sea] model = "saint-venant"`; `None` for the two volumes.
+    pub fn saint_venant(&self) -> Option<&SaintVenantBasin> {
+        self.sea.as_ref().map(|s| &s.basin)
     }
     /// Drive fidelity.
     pub fn fidelity(&self) -> Fidelity {
@@ -236,6 +258,7 @@ impl Plant {
     }
 
     fn state_with(&self, level_m: f64, steps: i64, seed: u64, from_model: bool) -> PlantState {
+        let common_level_m = level_m;
         let level_m = self
             .net
             .volumes
@@ -249,6 +272,18 @@ impl Plant {
             })
             .collect();
         let ne = self.net.elements.len();
+        let cells = self.sea.as_ref().map(|s| {
+            let per_volume = |v: usize| {
+                if from_model {
+                    self.net.volumes.get(v).map_or(0.0, |v| v.initial_level_m)
+                } else {
+                    common_level_m
+                }
+            };
+            let travel_m = steps as f64 / self.drive.steps_per_mm * 1e-3;
+            s.basin
+                .state_at_rest_per_volume([per_volume(0), per_volume(1)], travel_m)
+        });
         PlantState {
             time_s: 0.0,
             health: Health::Ok,
@@ -267,6 +302,7 @@ impl Plant {
                 .iter()
                 .map(|s| DelayLine::new(s.delay_s, self.solver.max_substep_s))
                 .collect(),
+            cells,
         }
     }
 
@@ -433,6 +469,33 @@ impl Plant {
                 state.pulses.at(state.pulses.elapsed_s, d.spec.tick_s) as f64
             };
             state.travel_mm = rotor / d.steps_per_mm;
+            if let (Some(sea), Some(cells)) = (&self.sea, &mut state.cells) {
+                let _ = x0_m; // the channel keeps its own last crest travel
+                if let Err(f) = crate::sea::substep(
+                    self,
+                    &sea.basin,
+                    cells,
+                    &mut state.level_m,
+                    &mut state.reservoir_m3,
+                    &mut state.transferred_m3,
+                    &mut state.flow_m3_s,
+                    state.scratch.pump_flow_factor,
+                    state.travel_mm * 1e-3,
+                    h,
+                ) {
+                    state.health = match f {
+                        BasinFault::Negative(value) => Health::OutOfRange {
+                            quantity: "sea cell level_m",
+                            value,
+                        },
+                        BasinFault::NonFinite | BasinFault::BadInput => Health::NonFinite {
+                            quantity: "sea cell level_m",
+                        },
+                    };
+                    break;
+                }
+                continue;
+            }
             self.net.rk4_step(
                 &mut state.level_m,
                 &mut state.reservoir_m3,
@@ -463,9 +526,15 @@ impl Plant {
     }
 
     fn precheck(&self, state: &PlantState, dt_s: f64) -> Option<Health> {
+        let cells_match = match (&self.sea, &state.cells) {
+            (None, None) => true,
+            (Some(s), Some(c)) => c.level_m.len() == s.basin.cells(),
+            _ => false,
+        };
         if state.level_m.len() != self.net.volumes.len()
             || state.transferred_m3.len() != self.net.elements.len()
             || state.reservoir_m3.len() != self.net.reservoirs.len()
+            || !cells_match
         {
             return Some(Health::OutOfRange {
                 quantity: "state shape (built by another plant)",
@@ -496,6 +565,26 @@ impl Plant {
     }
 
     fn postcheck(&self, state: &PlantState) -> Health {
+        if let (Some(sea), Some(cells)) = (&self.sea, &state.cells) {
+            for (i, h) in cells.level_m.iter().enumerate() {
+                let max = self
+                    .net
+                    .volumes
+                    .get(sea.basin.volume_of_cell(i))
+                    .map_or(f64::INFINITY, |v| v.max_level_m);
+                if !h.is_finite() {
+                    return Health::NonFinite {
+                        quantity: "sea cell level_m",
+                    };
+                }
+                if *h > max {
+                    return Health::OutOfRange {
+                        quantity: "sea cell level_m",
+                        value: *h,
+                    };
+                }
+            }
+        }
         for (h, v) in state.level_m.iter().zip(&self.net.volumes) {
             if !h.is_finite() {
                 return Health::NonFinite {
@@ -580,13 +669,22 @@ impl Plant {
         let levels = state.level_m.iter().map(|h| h * 100.0);
         let drive = [state.travel_mm, self.rotor_steps(state)];
         let pf = state.scratch.pump_flow_factor;
+        let panel_m3_s = match (&self.sea, &state.cells) {
+            (Some(s), Some(c)) => Some(s.basin.panel_flow_m3_s(c)),
+            _ => None,
+        };
         let flows = self.net.elements.iter().map(|e| {
             let f = if matches!(e.kind, ElementKind::Pump { .. }) {
                 pf
             } else {
                 1.0
             };
-            Network::flow(e, &state.level_m, travel_m) * f * 1e3
+            match (panel_m3_s, &e.kind) {
+                // The channel's orifice flow is its panel face's, not a function of the two
+                // probe cells' levels.
+                (Some(q), ElementKind::Orifice { .. }) => q * 1e3,
+                _ => Network::flow(e, &state.level_m, travel_m) * f * 1e3,
+            }
         });
         let currents = [state.motor.x[0], state.motor.x[1]].into_iter().take(
             if self.fidelity == Fidelity::Full {

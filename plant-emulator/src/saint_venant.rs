@@ -1,7 +1,10 @@
 //! A second opinion on the hydraulics: a one-dimensional shallow-water (Saint-Venant) model of
 //! the flume along its axis, from the weir wall through the sea basin and the inlet to the back
 //! wall of the lagoon, as a higher-fidelity alternative to the two control volumes of eqs (2)-(5).
-//! Optional and offline: the default plant (two volumes) is untouched by this module.
+//! Optional: the default plant (two volumes) is untouched by this module. Offline it runs forced
+//! by a crest trajectory ([`crest_forced_run`]); in the closed loop a model file selects it with
+//! `[sea] model = "saint-venant"` and `Plant::step` integrates it through
+//! [`SaintVenantBasin::step_coupled`] (the plant's `sea` module).
 //!
 //! Geometry (Rampazzo et al. 2019, section 2): sea basin 1.6 m x 4.0 m, lagoon 5.3 m x 4.0 m, both
 //! 4.0 m wide, so the flume is taken as a 4.0 m wide channel with a flat bed. Along it:
@@ -104,6 +107,107 @@ pub enum SeaModelError {
     Config(&'static str),
 }
 
+/// Most cells a model file may ask for (`[sea] cells`): beyond it the CFL sub-step (about
+/// `0.5 dx / 1.8 m/s`) makes a control period cost thousands of sub-steps.
+pub const MAX_CELLS: usize = 1000;
+
+/// Section lengths (weir to panels `Ac / W`, panels to inlet `Ls - Ac / W`, lagoon
+/// `At / W - (Ls - Ac / W)`), m, of `geometry` laid over the plant's two volume areas.
+fn section_lengths_m(net: &Network, g: FlumeGeometry) -> Result<[f64; 3], SeaModelError> {
+    if net.volumes.len() != 2 {
+        return Err(SeaModelError::NotTwoVolume("it needs exactly two volumes"));
+    }
+    let w = g.width_m;
+    let l1 = net.volumes[0].area_m2 / w;
+    let l2 = g.sea_length_m - l1;
+    let l3 = net.volumes[1].area_m2 / w - l2;
+    if !(w > 0.0 && l1 > 0.0 && l2 > 0.0 && l3 > 0.0) {
+        return Err(SeaModelError::Geometry(format!(
+            "width {w} m, sea basin {} m: sections {l1} / {l2} / {l3} m (Ac / W, Ls - Ac / W, \
+             At / W - (Ls - Ac / W)) must all be positive",
+            g.sea_length_m
+        )));
+    }
+    Ok([l1, l2, l3])
+}
+
+/// Split `total` cells over sections of `lengths_m` in proportion to their lengths (so the cells
+/// are as near one length as whole counts allow), at least one per section: each section gets
+/// the floor of its share, then the cells left go one by one to the largest remainders (ties to
+/// the section nearer the weir). Deterministic.
+pub fn split_cells(total: usize, lengths_m: [f64; 3]) -> Result<[usize; 3], SeaModelError> {
+    if !(3..=MAX_CELLS).contains(&total) {
+        return Err(SeaModelError::Config("cells must be in 3..=1000"));
+    }
+    let sum: f64 = lengths_m.iter().sum();
+    let share = lengths_m.map(|l| total as f64 * l / sum);
+    let mut n = share.map(|s| (s.floor() as usize).max(1));
+    while n.iter().sum::<usize>() < total {
+        let k = (0..3)
+            .max_by(|&a, &b| {
+                (share[a] - n[a] as f64)
+                    .total_cmp(&(share[b] - n[b] as f64))
+                    .then(b.cmp(&a))
+            })
+            .unwrap_or(2);
+        n[k] += 1;
+    }
+    while n.iter().sum::<usize>() > total {
+        // Only when the minimum of one cell pushed a section above its share.
+        let k = (0..3)
+            .filter(|&k| n[k] > 1)
+            .max_by(|&a, &b| (n[a] as f64 - share[a]).total_cmp(&(n[b] as f64 - share[b])))
+            .ok_or(SeaModelError::Config("cells must be in 3..=1000"))?;
+        n[k] -= 1;
+    }
+    Ok(n)
+}
+
+impl SaintVenantConfig {
+    /// `base` with `total` cells split over the plant's three sections by [`split_cells`] (what a
+    /// model file's `[sea] cells = N` means).
+    pub fn with_total_cells(
+        plant: &Plant,
+        total: usize,
+        base: SaintVenantConfig,
+    ) -> Result<SaintVenantConfig, SeaModelError> {
+        let [a, b, c] = split_cells(total, section_lengths_m(&plant.net, base.geometry)?)?;
+        Ok(SaintVenantConfig {
+            cells_weir_side: a,
+            cells_sea: b,
+            cells_lagoon: c,
+            ..base
+        })
+    }
+}
+
+/// Water moved across the channel's boundaries and its panels during one
+/// [`SaintVenantBasin::step_coupled`], m^3.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BoundaryVolumes {
+    /// Into the first cell from the pumps.
+    pub pump_m3: f64,
+    /// Through the panel orifice, positive away from the weir.
+    pub orifice_m3: f64,
+    /// Over the weir, out of the first cell.
+    pub weir_m3: f64,
+    /// Orifice flow of the last sub-step, m^3/s.
+    pub last_orifice_m3_s: f64,
+    /// Weir flow of the last sub-step, m^3/s.
+    pub last_weir_m3_s: f64,
+}
+
+/// Why a coupled step stopped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BasinFault {
+    /// `dt_s`, the crest travel or the pump factor is not a finite number >= 0.
+    BadInput,
+    /// A cell level became NaN or infinite.
+    NonFinite,
+    /// A cell level became negative (m): the channel ran dry, outside the model's validity.
+    Negative(f64),
+}
+
 /// The channel model, built from a plant (its weir, pump, orifice and areas) and a config.
 #[derive(Clone, Debug)]
 pub struct SaintVenantBasin {
@@ -116,6 +220,8 @@ pub struct SaintVenantBasin {
     panel_face: usize,
     /// Cell in front of the inlet (the controlled output's probe).
     inlet_cell: usize,
+    /// Cells between the weir and the panels (they store the first volume's water).
+    cells_weir_side: usize,
     orifice_area_m2: f64,
     laminar_head_m: f64,
     weir_width_m: f64,
@@ -190,18 +296,8 @@ impl SaintVenantBasin {
         if !(cfg.manning_n_s_m13 >= 0.0 && cfg.manning_n_s_m13.is_finite()) {
             return Err(SeaModelError::Config("manning_n must be finite and >= 0"));
         }
-        let g = cfg.geometry;
-        let w = g.width_m;
-        let l1 = net.volumes[0].area_m2 / w;
-        let l2 = g.sea_length_m - l1;
-        let l3 = net.volumes[1].area_m2 / w - l2;
-        if !(w > 0.0 && l1 > 0.0 && l2 > 0.0 && l3 > 0.0) {
-            return Err(SeaModelError::Geometry(format!(
-                "width {w} m, sea basin {} m: sections {l1} / {l2} / {l3} m (Ac / W, Ls - Ac / W, \
-                 At / W - (Ls - Ac / W)) must all be positive",
-                g.sea_length_m
-            )));
-        }
+        let w = cfg.geometry.width_m;
+        let [l1, l2, l3] = section_lengths_m(net, cfg.geometry)?;
         let mut dx_m = Vec::new();
         for (len, n) in [
             (l1, cfg.cells_weir_side),
@@ -217,6 +313,7 @@ impl SaintVenantBasin {
             dxc_m,
             panel_face: cfg.cells_weir_side - 1,
             inlet_cell: cfg.cells_weir_side + cfg.cells_sea - 1,
+            cells_weir_side: cfg.cells_weir_side,
             orifice_area_m2: af,
             laminar_head_m: hl,
             weir_width_m: bw,
@@ -247,14 +344,44 @@ impl SaintVenantBasin {
         self.inlet_cell
     }
 
+    /// The cell a probe on volume `volume` of the two-volume model reads: the first volume (the
+    /// weir side of the panels) is read at the cell next to the weir, the second (lagoon and the
+    /// rest of the sea basin, whose level the paper measures in front of the inlet) at the
+    /// inlet cell.
+    pub fn cell_of_volume(&self, volume: usize) -> usize {
+        if volume == 0 {
+            self.weir_cell()
+        } else {
+            self.inlet_cell
+        }
+    }
+    /// The two-volume volume whose water cell `cell` stores (0: weir side of the panels, 1: the
+    /// rest).
+    pub fn volume_of_cell(&self, cell: usize) -> usize {
+        usize::from(cell >= self.cells_weir_side)
+    }
+
     /// A state at rest: every cell at `level_m`, crest at `travel_m`.
     pub fn state_at_rest(&self, level_m: f64, travel_m: f64) -> SaintVenantState {
+        self.state_at_rest_per_volume([level_m, level_m], travel_m)
+    }
+
+    /// A state at rest with the cells of each two-volume volume at that volume's level (m), crest
+    /// at `travel_m`.
+    pub fn state_at_rest_per_volume(&self, level_m: [f64; 2], travel_m: f64) -> SaintVenantState {
         SaintVenantState {
-            level_m: vec![level_m; self.cells()],
+            level_m: (0..self.cells())
+                .map(|i| level_m[self.volume_of_cell(i)])
+                .collect(),
             q_m2_s: vec![0.0; self.cells() - 1],
             travel_m,
             time_s: 0.0,
         }
+    }
+
+    /// Flow through the panel orifice at the last sub-step, m^3/s, positive away from the weir.
+    pub fn panel_flow_m3_s(&self, s: &SaintVenantState) -> f64 {
+        s.q_m2_s.get(self.panel_face).copied().unwrap_or(0.0) * self.width_m
     }
 
     /// Stored water, m^3 (for conservation checks).
@@ -277,30 +404,69 @@ impl SaintVenantBasin {
     /// `travel_m`. Returns false (state untouched beyond the failing sub-step) if a level became
     /// non-finite or negative.
     pub fn step(&self, s: &mut SaintVenantState, travel_m: f64, dt_s: f64) -> bool {
-        if !(dt_s.is_finite() && dt_s >= 0.0 && travel_m.is_finite()) {
-            return false;
+        self.step_coupled(s, travel_m, dt_s, 1.0).is_ok()
+    }
+
+    /// [`SaintVenantBasin::step`] with the pumps at `pump_factor` times their rated flow (the
+    /// plant's pump-trip hook), reporting the water moved across the boundaries: what
+    /// `Plant::step` calls once per hydraulic sub-step. Sub-steps internally as the CFL needs
+    /// (`n = ceil(dt_s / substep)`, the crest interpolated at each sub-step's midpoint). Does
+    /// not allocate. On `Err` the state is untouched (bad input) or holds the failing sub-step.
+    pub fn step_coupled(
+        &self,
+        s: &mut SaintVenantState,
+        travel_m: f64,
+        dt_s: f64,
+        pump_factor: f64,
+    ) -> Result<BoundaryVolumes, BasinFault> {
+        if !(dt_s.is_finite()
+            && dt_s >= 0.0
+            && travel_m.is_finite()
+            && pump_factor.is_finite()
+            && pump_factor >= 0.0)
+        {
+            return Err(BasinFault::BadInput);
         }
+        let mut v = BoundaryVolumes::default();
         if dt_s == 0.0 {
             s.travel_m = travel_m;
-            return true;
+            return Ok(v);
         }
+        let pump_m3_s = self.pump_m3_s * pump_factor;
         let n = (dt_s / self.substep_s(s)).ceil().max(1.0);
         let h = dt_s / n;
         let x0 = s.travel_m;
         for k in 0..(n as u64) {
             let frac = (k as f64 + 0.5) / n;
             let x = x0 + frac * (travel_m - x0);
-            self.substep(s, x, h);
-            if s.level_m.iter().any(|h| !h.is_finite() || *h < 0.0) {
-                return false;
+            let (q_orifice, q_weir) = self.substep(s, x, h, pump_m3_s);
+            v.pump_m3 += h * pump_m3_s;
+            v.orifice_m3 += h * q_orifice;
+            v.weir_m3 += h * q_weir;
+            v.last_orifice_m3_s = q_orifice;
+            v.last_weir_m3_s = q_weir;
+            for &level in &s.level_m {
+                if !level.is_finite() {
+                    return Err(BasinFault::NonFinite);
+                }
+                if level < 0.0 {
+                    return Err(BasinFault::Negative(level));
+                }
             }
         }
         s.travel_m = travel_m;
         s.time_s += dt_s;
-        true
+        Ok(v)
     }
 
-    fn substep(&self, s: &mut SaintVenantState, travel_m: f64, dt: f64) {
+    /// One sub-step; returns the panel orifice flow and the weir flow it used, m^3/s.
+    fn substep(
+        &self,
+        s: &mut SaintVenantState,
+        travel_m: f64,
+        dt: f64,
+        pump_m3_s: f64,
+    ) -> (f64, f64) {
         let w = self.width_m;
         let nf = s.q_m2_s.len();
         for k in 0..nf {
@@ -346,10 +512,11 @@ impl SaintVenantBasin {
             let q_out = if i == nf { 0.0 } else { s.q_m2_s[i] };
             let mut dh = dt * (q_in - q_out) / self.dx_m[i];
             if i == 0 {
-                dh += dt * (self.pump_m3_s - qsf) / (w * self.dx_m[0]);
+                dh += dt * (pump_m3_s - qsf) / (w * self.dx_m[0]);
             }
             s.level_m[i] += dh;
         }
+        (self.panel_flow_m3_s(s), qsf)
     }
 }
 

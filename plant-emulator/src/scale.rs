@@ -145,6 +145,22 @@ impl Plant {
             return Err(unknown(component, field, "the name of a component"));
         }
         p.finite = p.finite && factor.is_finite();
+        // The channel is laid out from the areas and carries the orifice, weir and pump values:
+        // rebuild it from the scaled plant (a non-finite plant keeps the old one and refuses to
+        // step anyway).
+        if let (Some(sea), true) = (&p.sea, p.finite) {
+            let rebuilt = crate::sea::Sea::build(&p, sea.spec).map_err(|e| {
+                ModelError::new(
+                    K::InvalidValue,
+                    "with_scaled_parameter",
+                    None,
+                    format!("{component}.{field}"),
+                    "a factor the Saint-Venant sea basin still fits",
+                    format!("{factor:?} ({e})"),
+                )
+            })?;
+            p.sea = Some(rebuilt);
+        }
         Ok(p)
     }
 }
