@@ -65,10 +65,33 @@ fn after<'a>(c: &'a Columns, name: &str, from_s: f64) -> (Vec<f64>, Vec<f64>) {
         .unzip()
 }
 
-/// Slow limit: a 1 h sinusoid (7.5 times the paper's period), i-PI (rule): the measured level at
-/// the inlet on the channel plant and on the two-volume plant differ by less than the probe
-/// noise in RMS and by less than three times it at worst, after the first quarter period. Same
-/// seed, so both see the same noise draws: what differs is the plant.
+/// Centred moving mean of `x` over `w` samples (the first and last `w / 2` samples dropped).
+fn moving_mean(x: &[f64], w: usize) -> Vec<f64> {
+    let mut sum: f64 = x.iter().take(w).sum();
+    let mut out = vec![sum / w as f64];
+    for i in w..x.len() {
+        sum += x[i] - x[i - w];
+        out.push(sum / w as f64);
+    }
+    out
+}
+
+fn rms(x: &[f64]) -> f64 {
+    (x.iter().map(|d| d * d).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+/// Samples in 60 s at h = 0.1 s: long against the channel's seiche (fundamental 7.1-7.6 s,
+/// docs/physics-cross-check.md), short against the 1 h forcing (a 60 s mean scales a 3600 s
+/// sinusoid by 0.9995).
+const SLOW_WINDOW: usize = 600;
+
+/// Slow limit: a 1 h sinusoid (7.5 times the paper's period), i-PI (rule), same seed (both
+/// plants see the same noise draws). The measured inlet level on the channel plant and on the
+/// two-volume plant, averaged over 60 s, differ by less than the probe noise (0.01 cm, 1 sigma)
+/// at worst and half of it in RMS, after the first quarter period. What the 60 s mean removes is
+/// the channel's own physics: the controller's crest moves ring the basin's seiche, which the
+/// two volumes cannot have, so about the 60 s mean the channel's true level moves more than three
+/// times as much as the two volumes' (docs/saint-venant.md).
 #[test]
 fn slow_sinusoid_closed_loop_ipi_agrees_on_both_basins_within_probe_noise() {
     let (period, from) = (3600.0, 900.0);
@@ -85,18 +108,39 @@ fn slow_sinusoid_closed_loop_ipi_agrees_on_both_basins_within_probe_noise() {
     let (_, ya) = after(&a, "y_cm", from);
     let (_, yb) = after(&b, "y_cm", from);
     assert_eq!(ya.len(), yb.len());
-    let diff: Vec<f64> = ya.iter().zip(&yb).map(|(x, y)| x - y).collect();
-    let rms = (diff.iter().map(|d| d * d).sum::<f64>() / diff.len() as f64).sqrt();
-    let max = diff.iter().fold(0.0_f64, |m, d| m.max(d.abs()));
     let swing = ya.iter().fold(f64::NEG_INFINITY, |m, &v| m.max(v))
         - ya.iter().fold(f64::INFINITY, |m, &v| m.min(v));
-    eprintln!("slow limit: measured level differs by {rms:.5} cm RMS, {max:.5} cm max (swing {swing:.3} cm)");
     assert!(
         swing > 1.0,
         "the reference must move the level ({swing} cm)"
     );
-    assert!(rms < PROBE_SIGMA_CM, "RMS difference {rms} cm");
-    assert!(max < 3.0 * PROBE_SIGMA_CM, "max difference {max} cm");
+    let diff: Vec<f64> = ya.iter().zip(&yb).map(|(x, y)| x - y).collect();
+    let slow = moving_mean(&diff, SLOW_WINDOW);
+    let slow_max = slow.iter().fold(0.0_f64, |m, d| m.max(d.abs()));
+    let fast_about_mean = |c: &Columns| {
+        let (_, y) = after(c, "true_lagoon_level_cm", from);
+        let m = moving_mean(&y, SLOW_WINDOW);
+        let centred: Vec<f64> = y[SLOW_WINDOW / 2..]
+            .iter()
+            .zip(&m)
+            .map(|(y, m)| y - m)
+            .collect();
+        rms(&centred)
+    };
+    let (fast_a, fast_b) = (fast_about_mean(&a), fast_about_mean(&b));
+    eprintln!(
+        "slow limit: measured level differs by {:.5} cm RMS raw, {:.5} cm RMS / {slow_max:.5} cm \
+         max over 60 s means; true level about its 60 s mean: two-volume {fast_a:.5} cm RMS, \
+         Saint-Venant {fast_b:.5} cm RMS",
+        rms(&diff),
+        rms(&slow),
+    );
+    assert!(
+        slow_max < PROBE_SIGMA_CM,
+        "60 s means differ by {slow_max} cm"
+    );
+    assert!(rms(&slow) < 0.5 * PROBE_SIGMA_CM, "{} cm RMS", rms(&slow));
+    assert!(fast_b > 3.0 * fast_a, "{fast_b} vs {fast_a} cm");
 }
 
 /// Delay of `inlet` behind `weir` at `period_s` (s), and the amplitude ratio inlet / weir.

@@ -470,7 +470,6 @@ impl Plant {
             };
             state.travel_mm = rotor / d.steps_per_mm;
             if let (Some(sea), Some(cells)) = (&self.sea, &mut state.cells) {
-                let _ = x0_m; // the channel keeps its own last crest travel
                 if let Err(f) = crate::sea::substep(
                     self,
                     &sea.basin,
@@ -480,6 +479,7 @@ impl Plant {
                     &mut state.transferred_m3,
                     &mut state.flow_m3_s,
                     state.scratch.pump_flow_factor,
+                    x0_m,
                     state.travel_mm * 1e-3,
                     h,
                 ) {

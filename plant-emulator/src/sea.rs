@@ -76,7 +76,8 @@ pub(crate) fn not_buildable(
     )
 }
 
-/// One hydraulic sub-step of the channel, with the plant's bookkeeping: levels per volume (the
+/// One hydraulic sub-step of length `h_s` of the channel, the crest moving linearly from
+/// `travel0_m` to `travel1_m`, with the plant's bookkeeping: levels per volume (the
 /// probes' cells), reservoirs, element flows and transferred volumes. `Err` names the fault.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn substep(
@@ -88,7 +89,8 @@ pub(crate) fn substep(
     transferred_m3: &mut [f64],
     flow_m3_s: &mut [f64],
     pump_flow_factor: f64,
-    travel_m: f64,
+    travel0_m: f64,
+    travel1_m: f64,
     h_s: f64,
 ) -> Result<(), BasinFault> {
     let nv = plant.net.volumes.len();
@@ -101,7 +103,9 @@ pub(crate) fn substep(
                 .is_some_and(|r| *r <= 0.0)
     });
     let pf = if dry { 0.0 } else { pump_flow_factor };
-    let v: BoundaryVolumes = basin.step_coupled(cells, travel_m, h_s, pf)?;
+    // The crest moves from travel0_m to travel1_m over the sub-step, as for the two volumes.
+    cells.travel_m = travel0_m;
+    let v: BoundaryVolumes = basin.step_coupled(cells, travel1_m, h_s, pf)?;
     for (i, e) in elements.iter().enumerate() {
         let (q_m3_s, moved_m3) = match e.kind {
             ElementKind::Orifice { .. } => (v.last_orifice_m3_s, v.orifice_m3),
