@@ -1,14 +1,20 @@
 //! 14 400 control periods of 0.1 s (24 min of flume time) with a sinusoidal command
-//! (6.5 mm crest amplitude, 480 s period), reduced and full fidelity.
+//! (6.5 mm crest amplitude, 480 s period), reduced and full fidelity on the two-volume model,
+//! and reduced fidelity on the Saint-Venant sea basin (models/padova-flume-sv.toml).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use plant_emulator::{parse_model, Fidelity, Seconds, Steps};
 use std::hint::black_box;
 
 const NOMINAL: &str = include_str!("../../models/padova-flume.toml");
+const SAINT_VENANT: &str = include_str!("../../models/padova-flume-sv.toml");
 
 fn run(c: &mut Criterion, f: Fidelity, label: &str) {
-    let plant = parse_model(NOMINAL, "padova-flume.toml")
+    run_model(c, NOMINAL, f, label)
+}
+
+fn run_model(c: &mut Criterion, model: &str, f: Fidelity, label: &str) {
+    let plant = parse_model(model, label)
         .expect("model")
         .with_fidelity(f);
     let (s0, hold) = plant.equilibrium(33.5, 1).expect("eq");
@@ -37,10 +43,20 @@ fn full(c: &mut Criterion) {
     run(c, Fidelity::Full, "full_14400_periods");
 }
 
+fn saint_venant(c: &mut Criterion) {
+    run_model(
+        c,
+        SAINT_VENANT,
+        Fidelity::Reduced,
+        "saint_venant_reduced_14400_periods",
+    );
+}
+
 criterion_group!(benches_reduced, reduced);
+criterion_group!(benches_saint_venant, saint_venant);
 criterion_group! {
     name = benches_full;
     config = Criterion::default().sample_size(10);
     targets = full
 }
-criterion_main!(benches_reduced, benches_full);
+criterion_main!(benches_reduced, benches_saint_venant, benches_full);
