@@ -55,7 +55,7 @@ fn run_one(sc: &Scenario, controller: &str, tag: &str) -> (Summary, Columns) {
     (s, cols)
 }
 
-fn after<'a>(c: &'a Columns, name: &str, from_s: f64) -> (Vec<f64>, Vec<f64>) {
+fn after(c: &Columns, name: &str, from_s: f64) -> (Vec<f64>, Vec<f64>) {
     let t = c.get("t_s").expect("t_s");
     let y = c.get(name).unwrap_or_else(|| panic!("no column {name}"));
     t.iter()

@@ -14,9 +14,7 @@ fn run(c: &mut Criterion, f: Fidelity, label: &str) {
 }
 
 fn run_model(c: &mut Criterion, model: &str, f: Fidelity, label: &str) {
-    let plant = parse_model(model, label)
-        .expect("model")
-        .with_fidelity(f);
+    let plant = parse_model(model, label).expect("model").with_fidelity(f);
     let (s0, hold) = plant.equilibrium(33.5, 1).expect("eq");
     let spmm = plant.steps_per_mm();
     let mut y = vec![0.0; plant.sensors().len()];
