@@ -488,6 +488,10 @@ impl Plant {
                             quantity: "sea cell level_m",
                             value,
                         },
+                        BasinFault::TooManySubsteps(value) => Health::OutOfRange {
+                            quantity: "sea sub-steps per step",
+                            value,
+                        },
                         BasinFault::NonFinite | BasinFault::BadInput => Health::NonFinite {
                             quantity: "sea cell level_m",
                         },

@@ -206,7 +206,14 @@ pub enum BasinFault {
     NonFinite,
     /// A cell level became negative (m): the channel ran dry, outside the model's validity.
     Negative(f64),
+    /// The CFL would need more than [`MAX_SUBSTEPS_PER_STEP`] sub-steps (the count): levels
+    /// far beyond the flume's, a state no step should grind through.
+    TooManySubsteps(f64),
 }
+
+/// Most sub-steps one [`SaintVenantBasin::step_coupled`] takes (the nominal channel needs one per
+/// 0.01 s hydraulic sub-step, 1000 cells about 6).
+pub const MAX_SUBSTEPS_PER_STEP: f64 = 100_000.0;
 
 /// The channel model, built from a plant (its weir, pump, orifice and areas) and a config.
 #[derive(Clone, Debug)]
@@ -434,6 +441,9 @@ impl SaintVenantBasin {
         }
         let pump_m3_s = self.pump_m3_s * pump_factor;
         let n = (dt_s / self.substep_s(s)).ceil().max(1.0);
+        if !(n <= MAX_SUBSTEPS_PER_STEP) {
+            return Err(BasinFault::TooManySubsteps(n));
+        }
         let h = dt_s / n;
         let x0 = s.travel_m;
         for k in 0..(n as u64) {

@@ -289,6 +289,28 @@ fn channel_trouble_is_reported_as_health() {
         nan.step(&mut s, hold, Seconds(0.1)).health,
         Health::NonFinite { .. }
     ));
+    // Levels no flume has (1e14 m): the CFL would need millions of sub-steps per step; the
+    // step refuses instead of grinding.
+    let deep = parse_model(
+        &SV.replace(
+            "max_level_m = 0.6",
+            "max_level_m = 1e15\ninitial_level_m = 1e14\n#",
+        ),
+        "deep.toml",
+    )
+    .expect("model");
+    let mut s = deep.initial_state(1);
+    assert!(
+        matches!(
+            deep.step(&mut s, Steps(0), Seconds(0.1)).health,
+            Health::OutOfRange {
+                quantity: "sea sub-steps per step",
+                ..
+            }
+        ),
+        "{:?}",
+        s.health()
+    );
     // A two-volume state on the channel plant: refused, not misread.
     let (mut s2, hold) = nominal().equilibrium(33.5, 1).expect("eq");
     assert!(matches!(
