@@ -441,7 +441,7 @@ impl SaintVenantBasin {
         }
         let pump_m3_s = self.pump_m3_s * pump_factor;
         let n = (dt_s / self.substep_s(s)).ceil().max(1.0);
-        if !(n <= MAX_SUBSTEPS_PER_STEP) {
+        if n.is_nan() || n > MAX_SUBSTEPS_PER_STEP {
             return Err(BasinFault::TooManySubsteps(n));
         }
         let h = dt_s / n;
