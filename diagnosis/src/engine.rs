@@ -497,32 +497,37 @@ pub fn ladder(
     Ok(rungs)
 }
 
-/// Map `f` over `items` on up to `threads` scoped threads, keeping order.
+/// Map `f` over `items` on up to `threads` scoped threads, keeping order. Items are handed out
+/// one at a time from a shared counter (fits differ in cost by an order of magnitude: an effect
+/// with a grid of starting points against one without), so no thread idles while another
+/// still holds a queue; each result lands in its item's slot, so the output does not depend on
+/// the schedule.
 pub fn par_map<T: Sync, R: Send, F: Fn(&T) -> R + Sync>(
     items: &[T],
     threads: usize,
     f: F,
 ) -> Vec<R> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Mutex;
     let threads = threads.max(1).min(items.len().max(1));
-    let mut out: Vec<Option<R>> = (0..items.len()).map(|_| None).collect();
+    let next = AtomicUsize::new(0);
+    let out: Mutex<Vec<Option<R>>> = Mutex::new((0..items.len()).map(|_| None).collect());
     std::thread::scope(|s| {
-        let chunks: Vec<_> = out
-            .chunks_mut(items.len().div_ceil(threads).max(1))
-            .collect();
-        let mut start = 0;
-        for chunk in chunks {
-            let len = chunk.len();
-            let f = &f;
-            let its = &items[start..start + len];
-            s.spawn(move || {
-                for (slot, it) in chunk.iter_mut().zip(its) {
-                    *slot = Some(f(it));
+        for _ in 0..threads {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(it) = items.get(i) else { break };
+                let r = f(it);
+                // a poisoned lock means another worker panicked; the scope re-raises that
+                if let Ok(mut o) = out.lock() {
+                    o[i] = Some(r);
                 }
             });
-            start += len;
         }
     });
-    out.into_iter()
-        .map(|r| r.expect("every slot filled by its thread"))
+    out.into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_iter()
+        .map(|r| r.expect("every slot filled by a worker"))
         .collect()
 }

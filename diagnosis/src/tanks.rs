@@ -86,19 +86,21 @@ impl Tanks {
         }
         // Torricelli outflow with a head-dependent discharge coefficient
         // Cd(x) = Cd0 (x / X_REF)^beta: q = k sqrt(x) (x / X_REF)^beta (beta = 0: Torricelli).
-        let outflow = |k: f64, x: f64, beta: f64| {
+        // one power per outflow, k x^(1/2 + beta) X_REF^-beta, with the reference factor once
+        let (ref1, ref2) = (X_REF_V.powf(-beta1), X_REF_V.powf(-beta2));
+        let outflow = |k: f64, x: f64, beta: f64, c: f64| {
             let x = x.max(0.0);
             if beta == 0.0 {
                 k * x.sqrt()
             } else {
-                k * x.sqrt() * (x / X_REF_V).powf(beta)
+                k * c * x.powf(0.5 + beta)
             }
         };
         let f = |x1: f64, x2: f64, u: f64| {
-            let q1 = outflow(1.0, x1, beta1);
+            let q1 = outflow(1.0, x1, beta1, ref1);
             (
                 -k1 * q1 - lam1 * x1 + k4 * u,
-                k2 * q1 + th[1] * lam1 * x1 - outflow(k3, x2, beta2) - leak * x2,
+                k2 * q1 + th[1] * lam1 * x1 - outflow(k3, x2, beta2, ref2) - leak * x2,
             )
         };
         for s in 0..ex.segment_starts.len() {
