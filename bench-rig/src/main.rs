@@ -465,6 +465,11 @@ fn main() -> ExitCode {
             };
             if let (TransportArg::Zenoh, Some(d)) = (hil.transport, hil.duration_s) {
                 // The plant emulator runs `d` s; the summary states the same run length.
+                let h = *sc.file.scenario.control_period_s.get_ref();
+                if let Err(e) = bench_rig::scenario::periods_of_duration(d, h) {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
                 *sc.file.scenario.duration_s.get_mut() = d;
             }
             let dir = out_dir(out, &sc.file.scenario.name);

@@ -473,6 +473,30 @@ impl Scenario {
 /// the disk.
 pub const MAX_PERIODS: u64 = 100_000_000;
 
+/// The number of control periods of a run length given on a command line (`--duration-s`),
+/// under the same cap as the scenario file's `duration_s`: an error names the flag and the
+/// limit for a length that is not positive and finite, shorter than one period, or longer than
+/// [`MAX_PERIODS`] periods.
+pub fn periods_of_duration(duration_s: f64, control_period_s: f64) -> Result<u64, String> {
+    if !(duration_s.is_finite() && duration_s > 0.0) {
+        return Err(format!(
+            "--duration-s must be a positive number of seconds, got {duration_s}"
+        ));
+    }
+    let periods = (duration_s / control_period_s).round();
+    if periods < 1.0 {
+        return Err(format!(
+            "--duration-s {duration_s} is shorter than one control period ({control_period_s} s)"
+        ));
+    }
+    if periods > MAX_PERIODS as f64 {
+        return Err(format!(
+            "--duration-s {duration_s} is {periods:e} control periods; at most {MAX_PERIODS}"
+        ));
+    }
+    Ok(periods as u64)
+}
+
 /// The most runs one `[sweep]` may ask for; each run is a whole scenario run, and the sweep
 /// keeps one result per run in memory.
 pub const MAX_SWEEP_RUNS: u64 = 100_000;

@@ -491,6 +491,43 @@ fn a_duration_of_1e300_s_is_refused_not_run_forever() {
     assert!(parse_text(&ok).is_ok());
 }
 
+/// Bug: `--duration-s` on `tidebench run --transport zenoh` and on `plant-emulator` bypassed the
+/// scenario file's cap, so `--duration-s 1e300` started a run that never ended. Both binaries
+/// now refuse it before anything starts, naming the flag and the limit.
+#[test]
+fn a_duration_flag_of_1e300_s_is_refused_by_both_binaries() {
+    let sc = repo().join("scenarios/paper-sinusoid.toml");
+    for bad in ["1e300", "-5", "NaN", "1e-9"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_tidebench"))
+            .args([
+                "run",
+                "--transport",
+                "zenoh",
+                &format!("--duration-s={bad}"),
+            ])
+            .arg(&sc)
+            .args([
+                "--out",
+                std::env::temp_dir().join("tb-dur").to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
+        assert!(err.contains("--duration-s"), "{bad}: {err}");
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_plant-emulator"))
+            .arg(&sc)
+            .arg(format!("--duration-s={bad}"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{bad}: {err}");
+        assert!(err.contains("--duration-s"), "{bad}: {err}");
+    }
+    assert_eq!(scenario::periods_of_duration(1e7, 0.1), Ok(100_000_000));
+    assert!(scenario::periods_of_duration(1.0000001e7, 0.1).is_err());
+}
+
 /// Bug: a `[sweep]` of `runs = 1000000000000` validated, and the sweep collected every run index
 /// and reserved a result slot per run up front (8 TB for the indices alone). Now refused.
 #[test]

@@ -509,8 +509,8 @@ fn run() -> Result<ExitCode> {
     let plant = plant_for(&sc, fid).map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut p = prepare(&sc, &plant).map_err(|e| anyhow::anyhow!("{e}"))?;
     if let Some(d) = a.duration_s {
-        anyhow::ensure!(d > 0.0 && d.is_finite(), "--duration-s must be positive");
-        p.spec.periods = (d / p.spec.h.s()).round() as u64;
+        p.spec.periods = bench_rig::scenario::periods_of_duration(d, p.spec.h.s())
+            .map_err(|e| anyhow::anyhow!(e))?;
     }
     anyhow::ensure!(
         a.watchdog_periods >= 1,
