@@ -17,7 +17,7 @@ use std::process::{Command as Proc, Stdio};
 use std::time::{Duration, Instant};
 
 /// A binary installed next to `tidebench` (cargo puts all of a package's binaries together).
-fn sibling(name: &str) -> Result<PathBuf> {
+pub(crate) fn sibling(name: &str) -> Result<PathBuf> {
     let me = std::env::current_exe().context("locating tidebench")?;
     let p = me.with_file_name(name);
     if !p.is_file() {

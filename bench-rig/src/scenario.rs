@@ -436,6 +436,26 @@ pub fn embedded_default() -> Result<Scenario, ScenarioError> {
 }
 
 impl Scenario {
+    /// The controller called `name`, or an error naming the file and the controllers it has.
+    pub fn controller_named(&self, name: &str) -> Result<&ControllerSpec, String> {
+        self.file
+            .controllers
+            .iter()
+            .find(|c| c.name == name)
+            .ok_or_else(|| {
+                format!(
+                    "{}: no controller named `{name}` (it has: {})",
+                    self.path.display(),
+                    self.file
+                        .controllers
+                        .iter()
+                        .map(|c| c.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            })
+    }
+
     /// The level the run starts at: `initial_level_cm`, or the reference at t = 0.
     pub fn initial_level_cm(&self) -> Result<f64, String> {
         if let Some(l) = &self.file.scenario.initial_level_cm {

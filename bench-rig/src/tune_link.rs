@@ -293,19 +293,6 @@ impl ZenohRig {
     }
 }
 
-/// A binary installed next to `tidebench`.
-fn sibling(name: &str) -> Result<PathBuf, BenchError> {
-    let me = std::env::current_exe().map_err(|e| setup(format!("locating tidebench: {e}")))?;
-    let p = me.with_file_name(name);
-    if !p.is_file() {
-        return Err(setup(format!(
-            "{name} not found next to {} (build it: cargo build --release -p bench-rig)",
-            me.display()
-        )));
-    }
-    Ok(p)
-}
-
 /// The experiment as the link runs it: the in-process test's step and hold/record (or the
 /// flags'), the settle criterion of the flags.
 fn experiment(
@@ -376,22 +363,8 @@ pub fn tune(sc: &Scenario, repeats: u32, a: &TuneLinkArgs) -> Result<Tuning, Ben
     let (test, settle) = experiment(sc, &plant, a)?;
     let spec = match &a.approach {
         Some(name) => sc
-            .file
-            .controllers
-            .iter()
-            .find(|c| &c.name == name)
-            .ok_or_else(|| {
-                bad(format!(
-                    "--approach `{name}`: {} has no such controller (it has: {})",
-                    sc.path.display(),
-                    sc.file
-                        .controllers
-                        .iter()
-                        .map(|c| c.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ))
-            })?,
+            .controller_named(name)
+            .map_err(|e| bad(format!("--approach: {e}")))?,
         None => sc
             .file
             .controllers
@@ -456,11 +429,13 @@ pub fn tune(sc: &Scenario, repeats: u32, a: &TuneLinkArgs) -> Result<Tuning, Ben
             ]);
         }
         args.extend(common.iter().cloned());
-        let child = Proc::new(sibling("plant-emulator")?)
-            .args(&args)
-            .stdin(Stdio::null())
-            .spawn()
-            .map_err(|e| setup(format!("starting plant-emulator: {e}")))?;
+        let child = Proc::new(
+            crate::hil_cli::sibling("plant-emulator").map_err(|e| setup(format!("{e:#}")))?,
+        )
+        .args(&args)
+        .stdin(Stdio::null())
+        .spawn()
+        .map_err(|e| setup(format!("starting plant-emulator: {e}")))?;
         plant_child = Some(ChildGuard::new("plant-emulator", child));
         if a.zenoh_config.is_none() && !hil::wait_for_port(port, startup) {
             return Err(setup(format!(

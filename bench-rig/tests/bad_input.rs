@@ -190,3 +190,34 @@ fn not_toml_at_all_is_rejected_not_panicked_on() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("bad.toml:1:"), "{err}");
 }
+
+/// A controller named on the command line (`controller --controller`, `tune --approach`) that
+/// the scenario lacks is an error naming the file and the controllers it has.
+#[test]
+fn an_unknown_controller_name_lists_the_ones_the_scenario_has() {
+    let path = repo().join("scenarios/paper-sinusoid.toml");
+    let sc = bench_rig::scenario::load(&path).unwrap();
+    assert_eq!(
+        sc.controller_named("i-PI (rule)").unwrap().name,
+        "i-PI (rule)"
+    );
+    let e = sc.controller_named("i-PID").unwrap_err();
+    assert!(
+        e.contains("paper-sinusoid.toml") && e.contains("`i-PID`"),
+        "{e}"
+    );
+    assert!(
+        e.contains("PI (Table 3), i-PI (rule), i-PI (Table 3, literal)"),
+        "{e}"
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_controller"))
+        .arg(&path)
+        .args(["--controller", "i-PID"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("PI (Table 3)"),
+        "{err}"
+    );
+}

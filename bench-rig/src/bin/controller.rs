@@ -110,23 +110,7 @@ fn run() -> Result<()> {
     let path = a.scenario.context("a scenario file is required")?;
     let sc = scenario::load(&path).map_err(|e| anyhow::anyhow!("{e}"))?;
     let spec = match &a.controller {
-        Some(n) => sc
-            .file
-            .controllers
-            .iter()
-            .find(|c| &c.name == n)
-            .with_context(|| {
-                format!(
-                    "{}: no controller named `{n}` (it has: {})",
-                    path.display(),
-                    sc.file
-                        .controllers
-                        .iter()
-                        .map(|c| c.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
-            })?,
+        Some(n) => sc.controller_named(n).map_err(|e| anyhow::anyhow!(e))?,
         None => sc.file.controllers.first().context("no controller")?,
     };
     let plant = plant_for(&sc, None).map_err(|e| anyhow::anyhow!("{e}"))?;
