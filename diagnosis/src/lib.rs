@@ -204,6 +204,14 @@ pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
             const MM: &[(&str, f64)] = &[("mm", 1.0), ("cm", 10.0), ("m", 1000.0)];
             let exps = experiments(request, &[("u", S), ("probe_inlet", CM), ("weir_pot", MM), ("probe_sea", CM)])?;
             let plant = plant_emulator::parse_model(&text, &mpath).map_err(|e| DiagnoseError::Model { path: mpath.clone(), detail: e.to_string() })?;
+            if plant.saint_venant().is_some() {
+                // the flume family is eqs (2)-(5), the two control volumes: diagnosing a channel
+                // model with it would silently change the model under the user's feet
+                return Err(DiagnoseError::Model {
+                    path: mpath.clone(),
+                    detail: "[sea] model = \"saint-venant\": the diagnosis's flume family is the two-volume model (eqs 2-5); diagnose against the two-volume model file (e.g. models/padova-flume.toml)".into(),
+                });
+            }
             let consts = flume::consts_from_model(&text)
                 .ok_or_else(|| DiagnoseError::Model { path: mpath.clone(), detail: "no sea/lagoon volume, orifice, weir or pump".into() })?;
             let mut crest = Vec::new();

@@ -96,3 +96,23 @@ fn missing_port_and_missing_file_are_named() {
         DiagnoseError::Io { .. }
     ));
 }
+
+/// A Saint-Venant model file (`[sea] model = "saint-venant"`) is refused with a message, not
+/// diagnosed silently with the two-volume equations of the flume family.
+#[test]
+fn a_saint_venant_model_is_refused_not_diagnosed_as_two_volumes() {
+    let mut body = String::from("t_s,u_steps,probe_inlet_cm,weir_pot_mm,probe_sea_cm\n");
+    for k in 0..200 {
+        body.push_str(&format!("{},1000000,33.5,50.0,33.5\n", k as f64 * 0.1));
+    }
+    let req = Request::new(
+        root().join("models/padova-flume-sv.toml"),
+        tmp("sv.csv", &body),
+        "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],weir_pot=weir_pot_mm[mm],probe_sea=probe_sea_cm[cm]",
+    );
+    let e = diagnose(&req).unwrap_err();
+    assert!(
+        matches!(e, DiagnoseError::Model { .. }) && e.to_string().contains("saint-venant"),
+        "{e}"
+    );
+}
