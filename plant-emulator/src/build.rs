@@ -72,8 +72,18 @@ impl Ctx<'_> {
         v.as_ref().map_or(Ok(d), |v| self.num(field, v, rule, what))
     }
     fn int(&self, field: &str, v: &Spanned<i64>, min: i64, what: &str) -> Result<i64, ModelError> {
+        self.int_in(field, v, min, i64::MAX, what)
+    }
+    fn int_in(
+        &self,
+        field: &str,
+        v: &Spanned<i64>,
+        min: i64,
+        max: i64,
+        what: &str,
+    ) -> Result<i64, ModelError> {
         let x = *v.get_ref();
-        if x >= min {
+        if (min..=max).contains(&x) {
             Ok(x)
         } else {
             Err(ModelError::new(
@@ -511,6 +521,9 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
     Ok(plant)
 }
 
+/// Largest microstep division a model may declare (see `microsteps_per_step`).
+pub const MAX_MICROSTEPS_PER_STEP: i64 = 4096;
+
 /// The `[sea]` table: `None` for the two volumes, the channel's spec for `"saint-venant"`.
 fn sea_spec(cx: &Ctx<'_>, sea: &RawSea) -> Result<Option<SeaSpec>, ModelError> {
     let model = sea.model.get_ref().as_str();
@@ -643,11 +656,14 @@ fn build_drive(cx: &Ctx<'_>, d: &Spanned<crate::model::RawDrive>) -> Result<Driv
         )?,
         tick_s: pos("tick_s", &pg.tick_s, "a positive time in s")?,
         full_steps_per_rev,
-        microsteps_per_step: cx.int(
+        // the full-fidelity drive tabulates one electrical cycle (4 x microsteps entries);
+        // drivers stop at 256 (a few at 1024), so 4096 bounds a hostile value's table
+        microsteps_per_step: cx.int_in(
             "microsteps_per_step",
             &st.microsteps_per_step,
             1,
-            "a whole number >= 1",
+            MAX_MICROSTEPS_PER_STEP,
+            "a whole number from 1 to 4096",
         )?,
         resistance_ohm: pos(
             "resistance_ohm",

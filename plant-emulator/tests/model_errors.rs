@@ -205,3 +205,21 @@ fn scaling_an_unknown_parameter_is_rejected() {
         .is_ok());
     assert!(p.with_scaled_parameter("pump", "flow_m3_s", 1.05).is_ok());
 }
+
+/// Bug (found by the hostile-model proptest in CI): `microsteps_per_step = 16000000000000` was a
+/// valid whole number, and building the full-fidelity drive tried to allocate its electrical
+/// cycle table, 64 TB, and aborted. Now refused with the limit.
+#[test]
+fn a_huge_microstep_division_is_refused_not_allocated() {
+    let text = variant(
+        "microsteps_per_step = 16 ",
+        "microsteps_per_step = 16000000000000 ",
+    );
+    let shown = reject(&text, K::InvalidValue);
+    assert!(
+        shown.contains("microsteps_per_step") && shown.contains("4096"),
+        "{shown}"
+    );
+    let ok = variant("microsteps_per_step = 16 ", "microsteps_per_step = 4096 ");
+    assert!(parse_model(&ok, "models/ok.toml").is_ok());
+}
