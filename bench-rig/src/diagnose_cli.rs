@@ -38,7 +38,13 @@ pub fn diagnose(a: &DiagnoseArgs) -> ExitCode {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
-            return ExitCode::from(2);
+            // a model that loads but cannot be simulated on the recording is a run failure
+            let code = if matches!(e, diagnosis::DiagnoseError::Simulation(_)) {
+                3
+            } else {
+                2
+            };
+            return ExitCode::from(code);
         }
     };
     print!("{}", report.terminal_summary());
@@ -57,12 +63,24 @@ pub fn diagnose(a: &DiagnoseArgs) -> ExitCode {
             for p in paths {
                 println!("  wrote {}", p.display());
             }
-            ExitCode::SUCCESS
+            ExitCode::from(verdict_exit_code(report.verdict.kind()))
         }
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(3)
         }
+    }
+}
+
+/// The exit status of a diagnosis that ran: 0 consistent (the model explains the recording to
+/// the noise), 1 named (missing physics named; the improved model is written), 4 unexplained
+/// (a mismatch above the noise that the library does not explain). 2 is bad input, 3 a
+/// diagnosis that could not run.
+pub fn verdict_exit_code(kind: &str) -> u8 {
+    match kind {
+        "consistent" => 0,
+        "named" => 1,
+        _ => 4,
     }
 }
 

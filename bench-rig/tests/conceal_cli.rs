@@ -6,14 +6,14 @@ use common::{repo, tidebench, tmp};
 const COLUMNS: &str = "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],weir_pot=weir_pot_mm[mm],probe_sea=probe_sea_cm[cm]";
 
 #[test]
-fn conceal_then_diagnose_names_the_hidden_offset() {
+fn conceal_then_diagnose_names_the_hidden_backlash() {
     let dir = tmp("conceal");
-    let csv = dir.join("offset.csv");
+    let csv = dir.join("backlash.csv");
     let model = repo().join("models/padova-flume.toml");
     let (code, out, err) = tidebench(&[
         "conceal",
         "--case",
-        "sensor offset",
+        "backlash",
         "--seed",
         "4242",
         "--model",
@@ -22,7 +22,7 @@ fn conceal_then_diagnose_names_the_hidden_offset() {
         csv.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{out}{err}");
-    assert!(out.contains("case `sensor offset`, seed 4242"), "{out}");
+    assert!(out.contains("case `backlash`, seed 4242"), "{out}");
     let report = dir.join("report");
     let (code, out, err) = tidebench(&[
         "diagnose",
@@ -35,12 +35,11 @@ fn conceal_then_diagnose_names_the_hidden_offset() {
         "--out",
         report.to_str().unwrap(),
     ]);
-    assert_eq!(code, 0, "{out}{err}");
-    let named = out.split("named:").nth(1).unwrap_or_default();
-    assert!(
-        named.trim_start().starts_with("sensor offset at inlet"),
-        "{out}"
-    );
+    // exit 1: named (0 is consistent, 4 unexplained)
+    assert_eq!(code, 1, "{out}{err}");
+    let named = out.split("verdict: named:").nth(1).unwrap_or_default();
+    let first = named.lines().nth(1).unwrap_or_default();
+    assert!(first.trim_start().starts_with("backlash"), "{out}");
     assert!(report.join("report.json").exists());
     assert!(report.join("improved-model.toml").exists());
     let _ = std::fs::remove_dir_all(&dir);

@@ -62,6 +62,9 @@ pub struct Effect {
     pub place: String,
     /// Port class: `input`, `state` or `output`.
     pub port_class: &'static str,
+    /// Short id of the place, for the family's own bookkeeping (e.g. `sea_probe`; empty when
+    /// the family has one place per kind).
+    pub site: &'static str,
     /// Its parameters (value = null value).
     pub params: Vec<Param>,
     /// Extra starting points for the effect's parameters (multi-start for thresholds and
@@ -82,9 +85,15 @@ impl Effect {
             kind,
             place: place.to_string(),
             port_class,
+            site: "",
             params,
             starts: Vec::new(),
         }
+    }
+    /// The same effect at the site `site` (the family's id of the place).
+    pub fn at_site(mut self, site: &'static str) -> Self {
+        self.site = site;
+        self
     }
     /// The same effect with extra starting points.
     pub fn with_starts(mut self, starts: Vec<Vec<f64>>) -> Self {

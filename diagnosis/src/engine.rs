@@ -34,8 +34,11 @@ pub struct Fitted {
     pub unit: &'static str,
     /// Value.
     pub value: f64,
-    /// 95 % interval (NaN when not identifiable).
+    /// 95 % interval (NaN when not identifiable or on a bound).
     pub ci95: [f64; 2],
+    /// The fit left it on a bound of its box (the data want it further: the bound, not the
+    /// data, sets its value).
+    pub on_bound: bool,
 }
 
 /// A fitted structure: nominal + effects.
@@ -56,6 +59,9 @@ pub struct FittedModel {
     pub heldout_wmse: f64,
     /// Training AIC.
     pub aic: f64,
+    /// Correlation of the parameter estimates (all parameters; NaN where not estimated).
+    #[serde(skip)]
+    pub corr: Vec<Vec<f64>>,
 }
 
 /// One rung of the ladder.
@@ -95,6 +101,8 @@ pub struct EngineOptions {
     pub lm: LmOptions,
     /// Worker threads.
     pub threads: usize,
+    /// Candidates polished per rung (the best by training cost after the quick screen).
+    pub polish: usize,
 }
 
 impl Default for EngineOptions {
@@ -106,6 +114,7 @@ impl Default for EngineOptions {
             max_rungs: 6,
             lm: LmOptions::default(),
             threads: 2,
+            polish: 4,
         }
     }
 }
@@ -163,6 +172,15 @@ impl<'a> Problem<'a> {
         Self { rig, meas, weights }
     }
 
+    /// Weight each channel by the inverse of its noise `sigma` (estimated from the data).
+    pub fn reweight(&mut self, sigma: &[f64]) {
+        for (w, s) in self.weights.iter_mut().zip(sigma) {
+            if s.is_finite() && *s > 0.0 {
+                *w = 1.0 / s;
+            }
+        }
+    }
+
     /// Simulate and form residuals.
     pub fn residuals(&self, effects: &[Effect], theta: &[f64]) -> Result<Residuals, SimError> {
         let mut sim = Vec::new();
@@ -202,7 +220,8 @@ impl<'a> Problem<'a> {
         })
     }
 
-    /// Fit the structure starting from `theta0` (multi-start over the last effect's starts).
+    /// Fit the structure starting from `theta0` (multi-start over the last effect's starts):
+    /// [`Problem::screen`], then [`Problem::polish`].
     pub fn fit(
         &self,
         effects: &[Effect],
@@ -210,6 +229,22 @@ impl<'a> Problem<'a> {
         theta0: &[f64],
         opts: LmOptions,
     ) -> Result<FittedModel, SimError> {
+        let screened = self.screen(effects, base, theta0, opts, false);
+        self.polish(effects, base, &screened, opts, 2)
+    }
+
+    /// Box, free flags and the weighted training residual of a structure.
+    #[allow(clippy::type_complexity)]
+    fn setup<'s>(
+        &'s self,
+        effects: &'s [Effect],
+        base: &[Param],
+    ) -> (
+        Vec<f64>,
+        Vec<f64>,
+        Vec<bool>,
+        impl Fn(&[f64], &mut Vec<f64>) -> Result<(), SimError> + Copy + 's,
+    ) {
         let mut lo = Vec::new();
         let mut hi = Vec::new();
         let mut free = Vec::new();
@@ -221,7 +256,7 @@ impl<'a> Problem<'a> {
             hi.push(p.hi);
             free.push(p.free);
         }
-        let res = |th: &[f64], out: &mut Vec<f64>| -> Result<(), SimError> {
+        let res = move |th: &[f64], out: &mut Vec<f64>| -> Result<(), SimError> {
             let r = self.residuals(effects, th)?;
             out.clear();
             out.extend(r.train_w);
@@ -233,6 +268,25 @@ impl<'a> Problem<'a> {
             }
             Ok(())
         };
+        (lo, hi, free, res)
+    }
+
+    /// Quick fits (4 LM iterations) from `theta0` and from each of the last effect's extra
+    /// starting points, cheapest first. With `hold_base` only the effects' parameters move (the
+    /// ladder's screen: how far each candidate alone lowers the cost from the current model;
+    /// its polish then refits jointly).
+    pub fn screen(
+        &self,
+        effects: &[Effect],
+        base: &[Param],
+        theta0: &[f64],
+        opts: LmOptions,
+        hold_base: bool,
+    ) -> Vec<lm::LmFit> {
+        let (lo, hi, mut free, res) = self.setup(effects, base);
+        if hold_base {
+            free[..base.len()].iter_mut().for_each(|f| *f = false);
+        }
         let mut starts = vec![theta0.to_vec()];
         if let Some(last) = effects.last() {
             let o = theta0.len() - last.params.len();
@@ -242,7 +296,6 @@ impl<'a> Problem<'a> {
                 starts.push(t);
             }
         }
-        // quick screen of each start, then polish the best two
         let quick = LmOptions {
             max_iterations: 4,
             ..opts
@@ -252,9 +305,41 @@ impl<'a> Problem<'a> {
             .filter_map(|s| lm::fit(res, s, &lo, &hi, &free, quick).ok())
             .collect();
         screened.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+        screened
+    }
+
+    /// Fit the structure from the single starting point `theta0` to convergence.
+    pub fn fit_from(
+        &self,
+        effects: &[Effect],
+        base: &[Param],
+        theta0: &[f64],
+        opts: LmOptions,
+    ) -> Result<FittedModel, SimError> {
+        let start = lm::LmFit {
+            theta: theta0.to_vec(),
+            cost: f64::NAN,
+            n: 0,
+            std_err: Vec::new(),
+            corr: Vec::new(),
+            evaluations: 0,
+        };
+        self.polish(effects, base, &[start], opts, 1)
+    }
+
+    /// Polish the best `starts` screened fits to convergence and assemble the fitted model.
+    pub fn polish(
+        &self,
+        effects: &[Effect],
+        base: &[Param],
+        screened: &[lm::LmFit],
+        opts: LmOptions,
+        starts: usize,
+    ) -> Result<FittedModel, SimError> {
+        let (lo, hi, free, res) = self.setup(effects, base);
         let f = screened
             .iter()
-            .take(2)
+            .take(starts)
             .filter_map(|s| lm::fit(res, &s.theta, &lo, &hi, &free, opts).ok())
             .min_by(|a, b| a.cost.total_cmp(&b.cost))
             .ok_or(SimError::NonFinite {
@@ -272,11 +357,13 @@ impl<'a> Problem<'a> {
             .zip(f.theta.iter().zip(&f.std_err))
             .map(|(p, (&v, &se))| {
                 let h = 1.96 * se * tau.sqrt();
+                let tol = 1e-6 * (p.hi - p.lo).abs();
                 Fitted {
                     name: p.name.clone(),
                     unit: p.unit,
                     value: v,
                     ci95: [v - h, v + h],
+                    on_bound: p.free && (v <= p.lo + tol || v >= p.hi - tol),
                 }
             })
             .collect();
@@ -292,6 +379,7 @@ impl<'a> Problem<'a> {
             heldout_rms,
             heldout_wmse: mean(&r.heldout_w2),
             aic: n * (sse / n).max(1e-300).ln() + 2.0 * k,
+            corr: f.corr,
         })
     }
 
@@ -389,9 +477,17 @@ pub fn ladder(
     baseline: &FittedModel,
     o: EngineOptions,
 ) -> Result<Vec<Rung>, SimError> {
-    let base = p.rig.base_params();
+    let full = p.rig.base_params();
+    // candidates and re-checks are fitted with the slow parameters held (module docs of
+    // `Rig::slow_params`); each rung's winner is refitted with them free
+    let mut base = full.clone();
+    for i in p.rig.slow_params() {
+        if let Some(q) = base.get_mut(i) {
+            q.free = false;
+        }
+    }
     let n_base = base.len();
-    let library = p.rig.library();
+    let library = p.rig.library_at(&baseline.theta);
     let mut current = baseline.clone();
     let mut cur_h2 = p.residuals(&[], &baseline.theta)?.heldout_w2;
     let base_h2 = cur_h2.clone();
@@ -411,13 +507,54 @@ pub fn ladder(
         if todo.is_empty() {
             break;
         }
-        let fits: Vec<Option<(FittedModel, Vec<f64>)>> = par_map(&todo, o.threads, |eff| {
-            let mut effs = current.effects.clone();
-            effs.push((*eff).clone());
-            let mut theta0 = current.theta.clone();
-            theta0.extend(eff.params.iter().map(|q| q.value));
-            refit(p, &base, &effs, theta0, o.lm)
+        // screen every candidate (one joint Gauss-Newton step from each start, `screen`),
+        // then fit the most promising few fully
+        let params: Vec<Param> = base
+            .iter()
+            .cloned()
+            .chain(
+                current
+                    .effects
+                    .iter()
+                    .flat_map(|e| e.params.iter().cloned()),
+            )
+            .collect();
+        let jb = crate::screen::current_jacobian(
+            p,
+            &current.effects,
+            &params,
+            &current.theta,
+            o.threads,
+        )
+        .ok_or(SimError::NonFinite {
+            quantity: "current model's Jacobian",
+            sample: 0,
+        })?;
+        let screened: Vec<Option<crate::screen::Screened>> = par_map(&todo, o.threads, |eff| {
+            crate::screen::screen(p, &current.effects, &current.theta, &jb, eff)
         });
+        let mut order: Vec<usize> = (0..todo.len()).filter(|&i| screened[i].is_some()).collect();
+        let cost = |i: usize| {
+            screened[i]
+                .as_ref()
+                .map(|s| s.predicted_cost)
+                .unwrap_or(f64::INFINITY)
+        };
+        order.sort_by(|&a, &b| cost(a).total_cmp(&cost(b)));
+        order.truncate(o.polish);
+        let polished = par_map(&order, o.threads, |&i| {
+            let mut effs = current.effects.clone();
+            effs.push(todo[i].clone());
+            let start = screened[i].as_ref()?.theta.clone();
+            let m = p.fit_from(&effs, &base, &start, o.lm).ok()?;
+            let r = p.residuals(&effs, &m.theta).ok()?;
+            Some((m, r.heldout_w2))
+        });
+        let mut fits: Vec<Option<(FittedModel, Vec<f64>)>> =
+            (0..todo.len()).map(|_| None).collect();
+        for (&i, f) in order.iter().zip(polished) {
+            fits[i] = f;
+        }
         let mut cands = Vec::new();
         let mut passing = Vec::new();
         for (eff, f) in todo.iter().zip(fits) {
@@ -450,6 +587,13 @@ pub fn ladder(
             (zd < 2.0).then(|| second.0.effects.last().map(label).unwrap_or_default())
         });
         let (mut m, mut h2, z, gain) = passing.swap_remove(0);
+        if base != full {
+            if let Some((jm, jh2)) = refit(p, &full, &m.effects, m.theta.clone(), o.lm) {
+                if jm.heldout_wmse.is_finite() {
+                    (m, h2) = (jm, jh2);
+                }
+            }
+        }
         let added = m.effects.last().map(label).unwrap_or_default();
         // backward re-check of the earlier effects, most recent first; restart after a drop
         let mut dropped = Vec::new();

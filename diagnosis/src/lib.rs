@@ -16,17 +16,22 @@ pub mod engine;
 pub mod error;
 pub mod flume;
 pub mod generator;
+pub mod improved;
 pub mod lm;
 pub mod localise;
 pub mod model;
+pub mod noise;
 pub mod recording;
 pub mod report;
+pub mod screen;
 pub mod tanks;
+pub mod verdict;
 
 use std::path::PathBuf;
 
 pub use error::{DiagnoseError, SimError};
-pub use report::{write_outputs, Report, Verdict};
+pub use report::{write_outputs, Report};
+pub use verdict::Verdict;
 
 use model::{Experiment, Rig};
 use recording::{parse_mapping, read_csv, TIME_UNITS};
@@ -81,10 +86,12 @@ fn num(v: &toml::Value, key: &str, path: &str) -> Result<f64, DiagnoseError> {
         })
 }
 
-/// Build experiments from the recording for ports `ports` (each with its unit table).
+/// Build experiments from the recording for ports `ports` (each with its unit table); the
+/// first `required` ports (`u` and the controlled output) must be mapped, the others may be.
 fn experiments(
     req: &Request,
     ports: &[(&str, &[(&str, f64)])],
+    required: usize,
 ) -> Result<Vec<Experiment>, DiagnoseError> {
     let path = req.recording.display().to_string();
     let text = read(&req.recording)?;
@@ -109,7 +116,7 @@ fn experiments(
                 )));
             }
         }
-        for (p, _) in ports {
+        for (p, _) in &ports[..required] {
             if !map.iter().any(|m| m.port == *p) {
                 return Err(DiagnoseError::Columns(format!(
                     "the mapping `{spec}` has no `{p}=column[unit]`"
@@ -178,7 +185,7 @@ pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
     let rig: Box<dyn Rig> = match family {
         "cascaded-tanks" => {
             const V: &[(&str, f64)] = &[("V", 1.0), ("mV", 1e-3)];
-            let exps = experiments(request, &[("u", V), ("y", V)])?;
+            let exps = experiments(request, &[("u", V), ("y", V)], 2)?;
             let k = [
                 num(&v, "k1_sqrt_v_per_s", &mpath)?,
                 num(&v, "k2_sqrt_v_per_s", &mpath)?,
@@ -191,7 +198,7 @@ pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
         "emps-force" => {
             const V: &[(&str, f64)] = &[("V", 1.0)];
             const M: &[(&str, f64)] = &[("m", 1.0), ("mm", 1e-3), ("um", 1e-6)];
-            let exps = experiments(request, &[("u", V), ("q", M)])?;
+            let exps = experiments(request, &[("u", V), ("q", M)], 2)?;
             let gtau = num(&v, "gtau_n_per_v", &mpath)?;
             let mass = num(&v, "mass_kg", &mpath)?;
             let e = &exps[0];
@@ -202,8 +209,19 @@ pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
             const S: &[(&str, f64)] = &[("steps", 1.0)];
             const CM: &[(&str, f64)] = &[("cm", 1.0), ("mm", 0.1), ("m", 100.0)];
             const MM: &[(&str, f64)] = &[("mm", 1.0), ("cm", 10.0), ("m", 1000.0)];
-            let exps = experiments(request, &[("u", S), ("probe_inlet", CM), ("weir_pot", MM), ("probe_sea", CM)])?;
+            let ports: &[(&str, &[(&str, f64)])] = &[("u", S), ("probe_inlet", CM), ("weir_pot", MM), ("probe_sea", CM)];
+            let exps = experiments(request, ports, 2)?;
+            let mapped = |port: &str| parse_mapping(&request.columns).map(|m| m.iter().any(|c| c.port == port));
+            let present = flume::Present { pot: mapped("weir_pot")?, sea: mapped("probe_sea")? };
             let plant = plant_emulator::parse_model(&text, &mpath).map_err(|e| DiagnoseError::Model { path: mpath.clone(), detail: e.to_string() })?;
+            for port in ["probe_inlet", "weir_pot", "probe_sea"] {
+                if mapped(port)? && !plant.sensors().iter().any(|c| c.name == port) {
+                    return Err(DiagnoseError::Columns(format!(
+                        "port `{port}` is mapped, but the model file {mpath} has no sensor named `{port}` (its sensors: {})",
+                        plant.sensors().iter().map(|c| c.name.as_str()).collect::<Vec<_>>().join(", ")
+                    )));
+                }
+            }
             if plant.saint_venant().is_some() {
                 // the flume family is eqs (2)-(5), the two control volumes: diagnosing a channel
                 // model with it would silently change the model under the user's feet
@@ -212,13 +230,7 @@ pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
                     detail: "[sea] model = \"saint-venant\": the diagnosis's flume family is the two-volume model (eqs 2-5); diagnose against the two-volume model file (e.g. models/padova-flume.toml)".into(),
                 });
             }
-            let consts = flume::consts_from_model(&text)
-                .ok_or_else(|| DiagnoseError::Model { path: mpath.clone(), detail: "no sea/lagoon volume, orifice, weir or pump".into() })?;
-            let mut crest = Vec::new();
-            for e in &exps {
-                crest.push(flume::replay_crest(&plant, &e.t_s, &e.u)?);
-            }
-            Box::new(flume::Flume::new(consts, exps, crest, 2))
+            Box::new(flume::Flume::new(&plant, &text, &mpath, exps, present, 2)?)
         }
         other => {
             return Err(DiagnoseError::Model {

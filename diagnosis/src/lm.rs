@@ -19,6 +19,9 @@ pub struct LmOptions {
     pub max_iterations: usize,
     /// Stop when the relative decrease of the cost falls below this.
     pub rel_tol: f64,
+    /// Most residual evaluations (Jacobian columns and trial steps together): a fit far from
+    /// any minimum, where the damping keeps rejecting steps, stops here instead of grinding.
+    pub max_evaluations: usize,
 }
 
 impl Default for LmOptions {
@@ -26,6 +29,7 @@ impl Default for LmOptions {
         Self {
             max_iterations: 30,
             rel_tol: 1e-7,
+            max_evaluations: 400,
         }
     }
 }
@@ -39,8 +43,13 @@ pub struct LmFit {
     pub cost: f64,
     /// Number of residuals.
     pub n: usize,
-    /// Standard errors (same order as theta; NaN where not identifiable or fixed).
+    /// Standard errors (same order as theta; NaN where not identifiable, fixed, or on a bound).
     pub std_err: Vec<f64>,
+    /// Correlation of the estimates, `corr[i][j]` over all of theta (NaN where either is not
+    /// estimated: fixed, on a bound, or not identifiable).
+    pub corr: Vec<Vec<f64>>,
+    /// Number of residual evaluations the fit took.
+    pub evaluations: usize,
 }
 
 /// Minimise `sum r(theta)^2` over `lo <= theta <= hi`. `free[i] = false` keeps `theta[i]` fixed.
@@ -56,6 +65,11 @@ pub fn fit<F>(
 where
     F: Fn(&[f64], &mut Vec<f64>) -> Result<(), SimError>,
 {
+    let evals = std::cell::Cell::new(0usize);
+    let residual = |th: &[f64], out: &mut Vec<f64>| {
+        evals.set(evals.get() + 1);
+        residual(th, out)
+    };
     let idx: Vec<usize> = (0..theta0.len()).filter(|&i| free[i]).collect();
     let k = idx.len();
     let mut theta: Vec<f64> = theta0
@@ -72,7 +86,7 @@ where
     let mut rt = Vec::with_capacity(n);
     let width = |i: usize| (hi[i] - lo[i]).abs().max(1e-12);
     for _ in 0..opts.max_iterations {
-        if k == 0 {
+        if k == 0 || evals.get() + k > opts.max_evaluations {
             break;
         }
         jacobian(&residual, &theta, &r, &idx, lo, hi, &mut jac, &mut rt)?;
@@ -114,28 +128,67 @@ where
             break;
         }
     }
-    let mut std_err = vec![f64::NAN; theta.len()];
-    if k > 0 && n > k {
+    let (std_err, corr) = if k > 0 && n > k {
         jacobian(&residual, &theta, &r, &idx, lo, hi, &mut jac, &mut rt)?;
-        let jtj = jac.transpose() * &jac;
-        let s2 = cost / (n - k) as f64;
-        if let Some(inv) = jtj.try_inverse() {
-            for (d, &i) in idx.iter().enumerate() {
-                let v = inv[(d, d)] * s2;
-                std_err[i] = if v.is_finite() && v >= 0.0 {
-                    v.sqrt()
-                } else {
-                    f64::NAN
-                };
-            }
-        }
-    }
+        covariance(&jac, &theta, &idx, lo, hi, cost / (n - k) as f64)
+    } else {
+        let nt = theta.len();
+        (vec![f64::NAN; nt], vec![vec![f64::NAN; nt]; nt])
+    };
     Ok(LmFit {
         theta,
         cost,
         n,
         std_err,
+        corr,
+        evaluations: evals.get(),
     })
+}
+
+/// Standard errors and correlations from `s2 (J'J)^-1` over the free parameters that are not on
+/// a bound (a parameter the box holds is not estimated: it is reported without an interval,
+/// and including it would make the matrix singular whenever another parameter could take its
+/// place).
+fn covariance(
+    jac: &DMatrix<f64>,
+    theta: &[f64],
+    idx: &[usize],
+    lo: &[f64],
+    hi: &[f64],
+    s2: f64,
+) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let nt = theta.len();
+    let mut std_err = vec![f64::NAN; nt];
+    let mut corr = vec![vec![f64::NAN; nt]; nt];
+    let inside: Vec<usize> = (0..idx.len())
+        .filter(|&d| {
+            let i = idx[d];
+            let tol = 1e-9 * (hi[i] - lo[i]).abs();
+            theta[i] > lo[i] + tol && theta[i] < hi[i] - tol
+        })
+        .collect();
+    if inside.is_empty() {
+        return (std_err, corr);
+    }
+    let sub = jac.select_columns(inside.iter());
+    let Some(inv) = (sub.transpose() * &sub).try_inverse() else {
+        return (std_err, corr);
+    };
+    for (a, &da) in inside.iter().enumerate() {
+        let v = inv[(a, a)] * s2;
+        if v.is_finite() && v >= 0.0 {
+            std_err[idx[da]] = v.sqrt();
+        }
+    }
+    for (a, &da) in inside.iter().enumerate() {
+        for (b, &db) in inside.iter().enumerate() {
+            let d = (inv[(a, a)] * inv[(b, b)]).sqrt();
+            if d > 0.0 && d.is_finite() {
+                corr[idx[da]][idx[db]] = inv[(a, b)] / d;
+            }
+        }
+    }
+    (std_err, corr)
 }
 
 #[allow(clippy::too_many_arguments)]

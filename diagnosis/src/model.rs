@@ -118,6 +118,34 @@ pub trait Rig: Sync {
     fn base_params(&self) -> Vec<Param>;
     /// The effects this family can insert, each at its port.
     fn library(&self) -> Vec<Effect>;
+    /// The library offered after recalibration to the parameters `baseline` (a family may
+    /// offer an effect only where a recalibrated field sits on its bound). Default: [`Rig::library`].
+    fn library_at(&self, baseline: &[f64]) -> Vec<Effect> {
+        let _ = baseline;
+        self.library()
+    }
+    /// Indices of base parameters that are expensive to vary (each change re-runs a costly part
+    /// of the simulation, e.g. the drive replay): the ladder screens candidates with them held
+    /// at the recalibrated values and refits each rung's winner with them free.
+    fn slow_params(&self) -> Vec<usize> {
+        Vec::new()
+    }
+    /// The model file's fields that parameter vector `theta` sets, as `(path, value in the
+    /// field's unit)` (the recalibrated `[uncertain]` fields), for the improved model file.
+    fn file_fields(&self, theta: &[f64]) -> Vec<(String, f64)> {
+        let _ = theta;
+        Vec::new()
+    }
+    /// The family's sensors that the recording does not map (not fitted; said in the report).
+    fn unmapped(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// What kind of component a mismatch on `channel` that no effect explains points at, given
+    /// every channel that is above its noise (`mismatched`).
+    fn component_of(&self, mismatched: &[&str], channel: &str) -> String {
+        let _ = (mismatched, channel);
+        "the model of the plant or of this sensor".into()
+    }
     /// Measured channels.
     fn channels(&self) -> Vec<ChannelSpec>;
     /// The experiments (measured data, already in model units).

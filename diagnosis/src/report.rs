@@ -8,37 +8,49 @@ use serde::Serialize;
 
 use crate::engine::{self, EngineOptions, FittedModel, Problem, Rung};
 use crate::error::DiagnoseError;
-use crate::localise::{self, ChannelLocalisation, Finding};
+use crate::localise::{self, ChannelLocalisation};
 use crate::model::Rig;
+use crate::noise::{self, NoiseEstimate};
+use crate::verdict::{self, ChannelFit, Mismatch, Verdict, CONSISTENT_NOISE_UNITS};
+
+/// Correlation of an effect's leading estimate with a recalibrated field's above which the
+/// report says the two explain the same residual (they stand in for each other).
+pub const STAND_IN_CORRELATION: f64 = 0.9;
+
+/// A recalibrated field of the model file, before and after.
+#[derive(Clone, Debug, Serialize)]
+pub struct Recalibrated {
+    /// Name (the model file's path of the field, or an initial state).
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// The model file's value.
+    pub file_value: f64,
+    /// Its bounds (the model file's `[uncertain]` entry; the initial states' plausible range).
+    pub bounds: [f64; 2],
+    /// Recalibrated value (in the final model) and its 95 % interval.
+    pub value: f64,
+    /// 95 % interval (NaN on a bound or not identifiable).
+    pub ci95: [f64; 2],
+    /// Left on a bound: the bound, not the data, sets the value.
+    pub on_bound: bool,
+}
+
+/// An effect and a recalibrated field whose estimates are correlated above
+/// [`STAND_IN_CORRELATION`]: the data cannot tell which of the two explains the residual.
+#[derive(Clone, Debug, Serialize)]
+pub struct StandIn {
+    /// The effect (`name at place`).
+    pub effect: String,
+    /// The field.
+    pub field: String,
+    /// Correlation of their estimates.
+    pub correlation: f64,
+}
 
 /// Threshold of the change-point scan of the baseline residual, in robust sigmas of its
 /// sample-to-sample change.
 const STEP_SIGMAS: f64 = 6.0;
-
-/// The answer to "which physics does the model leave out".
-#[derive(Clone, Debug, Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum Verdict {
-    /// Effects named, in ladder order.
-    Named {
-        /// `effect at place: param value [lo, hi]` lines.
-        effects: Vec<String>,
-    },
-    /// Two effects the held-out data cannot tell apart.
-    Ambiguous {
-        /// First.
-        a: String,
-        /// Second.
-        b: String,
-        /// The experiment that would tell them apart.
-        experiment: String,
-    },
-    /// Nothing in the library beats the baseline; the residual structure that remains.
-    Nothing {
-        /// Flagged findings of the baseline residual.
-        remaining: Vec<Finding>,
-    },
-}
 
 /// The diagnosis report (serialisable to JSON).
 #[derive(Clone, Debug, Serialize)]
@@ -51,6 +63,20 @@ pub struct Report {
     pub recording: String,
     /// Channel names and units.
     pub channels: Vec<(String, String)>,
+    /// The model's sensors the recording does not map: not fitted.
+    pub unmapped_sensors: Vec<String>,
+    /// Each channel's noise, estimated from the data (the verdicts' yardstick).
+    pub noise: Vec<NoiseEstimate>,
+    /// Per channel: held-out RMS in noise units after the ladder, against the floor.
+    pub channel_fit: Vec<ChannelFit>,
+    /// The same before the ladder (the recalibrated nominal model).
+    pub channel_fit_baseline: Vec<ChannelFit>,
+    /// The floor [noise units].
+    pub consistent_noise_units: f64,
+    /// The recalibrated fields and initial states.
+    pub recalibrated: Vec<Recalibrated>,
+    /// Named effects that stand in for a recalibrated field.
+    pub stand_ins: Vec<StandIn>,
     /// Recalibrated nominal model (the baseline every claim is measured against).
     pub baseline: FittedModel,
     /// Where the baseline's free-run residual lives, per channel (all experiments joined).
@@ -104,27 +130,39 @@ fn describe(m: &FittedModel, n_base: usize) -> Vec<String> {
     out
 }
 
-/// Run the engine on a rig and assemble the report.
-pub fn build(
-    rig: &dyn Rig,
-    model_file: &str,
-    recording: &str,
-    model_text: &str,
-    t0: std::time::Instant,
-) -> Result<Report, DiagnoseError> {
-    let p = Problem::new(rig);
-    let opts = EngineOptions::default();
-    let baseline = engine::recalibrate(&p, opts.lm)?;
-    let base_res = p.residuals(&[], &baseline.theta)?;
+/// Each channel's noise from the residual `res` of the recalibrated model (module
+/// [`crate::noise`]); channel 0, the controlled output, is not cleaned of the input.
+fn estimate_noise(rig: &dyn Rig, res: &engine::Residuals) -> Vec<NoiseEstimate> {
+    (0..rig.channels().len())
+        .map(|c| {
+            let mut segs: Vec<(&[f64], &[f64])> = Vec::new();
+            for (e, ex) in rig.experiments().iter().enumerate() {
+                for s in 0..ex.segment_starts.len() {
+                    let r = ex.segment(s);
+                    let u: &[f64] = if ex.u.len() == ex.len() {
+                        &ex.u[r.clone()]
+                    } else {
+                        &[]
+                    };
+                    segs.push((&res.raw[e][c][r], u));
+                }
+            }
+            noise::estimate(&segs, c > 0)
+        })
+        .collect()
+}
+
+/// Localise the residual `res` on every channel (all experiments joined).
+fn localise_all(rig: &dyn Rig, p: &Problem, res: &engine::Residuals) -> Vec<ChannelLocalisation> {
     let chans = rig.channels();
-    let mut localisation = Vec::new();
+    let mut out = Vec::new();
     for (c, ch) in chans.iter().enumerate() {
         let mut r = Vec::new();
         let mut u = Vec::new();
         let mut y: Vec<Vec<f64>> = vec![Vec::new(); chans.len()];
         for (e, ex) in rig.experiments().iter().enumerate() {
             r.extend(
-                base_res.raw[e][c]
+                res.raw[e][c]
                     .iter()
                     .map(|v| if v.is_finite() { *v } else { 0.0 }),
             );
@@ -141,7 +179,7 @@ pub fn build(
                 let rg = ex.segment(sg);
                 let steps = localise::residual_steps(
                     e,
-                    &base_res.raw[e][c][rg.clone()],
+                    &res.raw[e][c][rg.clone()],
                     &p.meas[e][c][rg.clone()],
                     STEP_SIGMAS,
                 );
@@ -151,42 +189,137 @@ pub fn build(
                 }));
             }
         }
-        localisation.push(loc);
+        out.push(loc);
     }
-    let ladder = engine::ladder(&p, &baseline, opts)?;
+    out
+}
+
+fn recalibrated(rig: &dyn Rig, last: &FittedModel) -> Vec<Recalibrated> {
+    rig.base_params()
+        .iter()
+        .zip(&last.params)
+        .filter(|(p, _)| p.free)
+        .map(|(p, f)| Recalibrated {
+            name: p.name.clone(),
+            unit: p.unit.to_string(),
+            file_value: p.value,
+            bounds: [p.lo, p.hi],
+            value: f.value,
+            ci95: if f.on_bound { [f64::NAN; 2] } else { f.ci95 },
+            on_bound: f.on_bound,
+        })
+        .collect()
+}
+
+/// Named effects whose leading estimate correlates with a recalibrated field's above
+/// [`STAND_IN_CORRELATION`] in the final model.
+fn stand_ins(rig: &dyn Rig, last: &FittedModel) -> Vec<StandIn> {
+    let base = rig.base_params();
+    let mut out = Vec::new();
+    let mut o = base.len();
+    for e in &last.effects {
+        for (j, b) in base.iter().enumerate().filter(|(_, b)| b.free) {
+            let c = last
+                .corr
+                .get(o)
+                .and_then(|r| r.get(j))
+                .copied()
+                .unwrap_or(f64::NAN);
+            if c.abs() > STAND_IN_CORRELATION {
+                out.push(StandIn {
+                    effect: format!("{} at {}", e.name(), e.place),
+                    field: b.name.clone(),
+                    correlation: c,
+                });
+            }
+        }
+        o += e.params.len();
+    }
+    out
+}
+
+/// The verdict from the ladder and the channels' fit after it.
+fn decide(
+    rig: &dyn Rig,
+    p: &Problem,
+    ladder: &[Rung],
+    last: &FittedModel,
+    fits: &[ChannelFit],
+) -> Result<Verdict, DiagnoseError> {
     let n_base = rig.base_params().len();
+    let named = describe(last, n_base);
+    let above: Vec<&ChannelFit> = fits.iter().filter(|f| f.above_noise).collect();
+    if above.is_empty() {
+        if ladder.is_empty() {
+            return Ok(Verdict::Consistent);
+        }
+        let ambiguous_with = ladder.first().and_then(|r| {
+            let b = r.ambiguous_with.clone()?;
+            let lib = rig.library();
+            let ea = r.model.effects.last()?;
+            let eb = lib.iter().find(|e| b.starts_with(e.name()))?;
+            Some((b, rig.discriminating_experiment(ea, eb)))
+        });
+        return Ok(Verdict::Named {
+            effects: named,
+            ambiguous_with,
+        });
+    }
+    let res = p.residuals(&last.effects, &last.theta)?;
+    let loc = localise_all(rig, p, &res);
+    let names: Vec<&str> = above.iter().map(|f| f.channel.as_str()).collect();
+    let mismatches = above
+        .iter()
+        .map(|f| {
+            let l = loc.iter().find(|l| l.channel == f.channel);
+            Mismatch {
+                channel: f.channel.clone(),
+                noise_units: f.noise_units,
+                lives: l.map(verdict::lives).unwrap_or_default(),
+                missing_component: rig.component_of(&names, &f.channel),
+            }
+        })
+        .collect();
+    Ok(Verdict::Unexplained {
+        mismatches,
+        partial: named,
+    })
+}
+
+/// Run the engine on a rig and assemble the report.
+pub fn build(
+    rig: &dyn Rig,
+    model_file: &str,
+    recording: &str,
+    model_text: &str,
+    t0: std::time::Instant,
+) -> Result<Report, DiagnoseError> {
+    let mut p = Problem::new(rig);
+    let opts = EngineOptions::default();
+    // recalibrate, measure each channel's noise on what is left, weight by it, recalibrate again
+    let first = engine::recalibrate(&p, opts.lm)?;
+    let noise = estimate_noise(rig, &p.residuals(&[], &first.theta)?);
+    p.reweight(&noise.iter().map(|n| n.sigma).collect::<Vec<_>>());
+    let base = rig.base_params();
+    let baseline = p.fit(&[], &base, &first.theta, opts.lm)?;
+    let base_res = p.residuals(&[], &baseline.theta)?;
+    let localisation = localise_all(rig, &p, &base_res);
+    let ladder = engine::ladder(&p, &baseline, opts)?;
     let last = ladder
         .last()
         .map(|r| r.model.clone())
         .unwrap_or_else(|| baseline.clone());
-    let verdict = match ladder.first() {
-        None => Verdict::Nothing {
-            remaining: localisation
-                .iter()
-                .flat_map(|l| l.findings.iter().filter(|f| f.flagged).cloned())
-                .collect(),
-        },
-        Some(r) if r.ambiguous_with.is_some() && ladder.len() == 1 => {
-            let b = r.ambiguous_with.clone().unwrap_or_default();
-            let lib = rig.library();
-            let ea = r.model.effects.last();
-            let eb = lib.iter().find(|e| b.starts_with(e.name()));
-            Verdict::Ambiguous {
-                a: r.added.clone(),
-                b: b.clone(),
-                experiment: match (ea, eb) {
-                    (Some(a), Some(b)) => rig.discriminating_experiment(a, b),
-                    _ => String::new(),
-                },
-            }
-        }
-        Some(_) => Verdict::Named {
-            effects: describe(&last, n_base),
-        },
-    };
+    let channels: Vec<(String, String)> = rig
+        .channels()
+        .iter()
+        .map(|c| (c.name.clone(), c.unit.to_string()))
+        .collect();
+    let channel_fit_baseline = verdict::channel_fits(&channels, &baseline.heldout_rms, &noise);
+    let channel_fit = verdict::channel_fits(&channels, &last.heldout_rms, &noise);
+    let verdict = decide(rig, &p, &ladder, &last, &channel_fit)?;
     let after_res = p.residuals(&last.effects, &last.theta)?;
     let mut plot = Vec::new();
-    for c in 0..chans.len() {
+    for c in 0..channels.len() {
         let (mut t, mut b, mut a) = (Vec::new(), Vec::new(), Vec::new());
         for (e, ex) in rig.experiments().iter().enumerate() {
             for k in (0..ex.len()).filter(|&k| !ex.train[k]) {
@@ -197,49 +330,25 @@ pub fn build(
         }
         plot.push((t, b, a));
     }
-    let mut improved = format!("{model_text}\n# ---- improved by `tidebench diagnose` on {recording} ----\n[recalibrated]\n");
-    for q in &last.params {
-        let _ = writeln!(
-            improved,
-            "{} = {:e}  # {} [{:e}, {:e}] (95 %)",
-            q.name, q.value, q.unit, q.ci95[0], q.ci95[1]
-        );
-    }
-    for e in &last.effects {
-        let kind = serde_json::to_value(e.kind)
-            .ok()
-            .and_then(|v| v.as_str().map(String::from))
-            .unwrap_or_default();
-        let _ = writeln!(
-            improved,
-            "\n[[effect]]\nkind = \"{kind}\"\nplace = \"{}\"",
-            e.place
-        );
-        for q in &e.params {
-            let v = last
-                .params
-                .iter()
-                .find(|f| f.name == q.name)
-                .map(|f| f.value)
-                .unwrap_or(q.value);
-            let _ = writeln!(improved, "{} = {:e}", q.name, v);
-        }
-    }
     Ok(Report {
         family: rig.family().into(),
         model_file: model_file.into(),
         recording: recording.into(),
-        channels: chans
-            .iter()
-            .map(|c| (c.name.clone(), c.unit.to_string()))
-            .collect(),
+        unmapped_sensors: rig.unmapped(),
+        noise,
+        recalibrated: recalibrated(rig, &last),
+        stand_ins: stand_ins(rig, &last),
+        channel_fit,
+        channel_fit_baseline,
+        consistent_noise_units: CONSISTENT_NOISE_UNITS,
+        channels,
         heldout_rms_before: baseline.heldout_rms.clone(),
         heldout_rms_after: last.heldout_rms.clone(),
+        improved_model_toml: crate::improved::improved_model(rig, model_text, recording, &last),
         baseline,
         localisation,
         ladder,
         verdict,
-        improved_model_toml: improved,
         wall_time_s: t0.elapsed().as_secs_f64(),
         plot,
     })
@@ -302,28 +411,101 @@ impl Report {
                 );
             }
         }
+        self.summary_fit(&mut s);
+        self.summary_verdict(&mut s);
+        s
+    }
+
+    /// The channels against their noise, the recalibrated fields, the stand-ins.
+    fn summary_fit(&self, s: &mut String) {
+        for u in &self.unmapped_sensors {
+            let _ = writeln!(s, "  not mapped, not fitted: {u}");
+        }
+        let _ = writeln!(s, "  recalibrated (model file -> fitted [95 %]):");
+        for r in &self.recalibrated {
+            let bound = if r.on_bound {
+                "  ON ITS BOUND: the data want it beyond the model file's range"
+            } else {
+                ""
+            };
+            let _ = writeln!(
+                s,
+                "    {:<52} {:.5e} -> {:.5e} [{:.4e}, {:.4e}] {}{bound}",
+                r.name, r.file_value, r.value, r.ci95[0], r.ci95[1], r.unit
+            );
+        }
+        for x in &self.stand_ins {
+            let _ = writeln!(
+                s,
+                "  stands in: {} and the recalibrated {} explain the same residual (correlation {:+.2})",
+                x.effect, x.field, x.correlation
+            );
+        }
+        let _ = writeln!(s, "  held-out residual against the noise (estimated from the data; floor {} noise units):", self.consistent_noise_units);
+        for (b, a) in self.channel_fit_baseline.iter().zip(&self.channel_fit) {
+            let _ = writeln!(
+                s,
+                "    {:<12} noise {:.4} {} (lag-1 corr {:.2}): {:.1} noise units recalibrated, {:.1} after the ladder{}",
+                a.channel,
+                a.noise_sigma,
+                a.unit,
+                a.noise_phi,
+                b.noise_units,
+                a.noise_units,
+                if a.above_noise { "  ABOVE THE NOISE" } else { "" }
+            );
+        }
+    }
+
+    fn summary_verdict(&self, s: &mut String) {
         match &self.verdict {
-            Verdict::Named { effects } => {
-                let _ = writeln!(s, "  named:");
+            Verdict::Consistent => {
+                let _ = writeln!(s, "  verdict: consistent: the recalibrated model explains the recording to the noise on every channel; nothing named");
+            }
+            Verdict::Named {
+                effects,
+                ambiguous_with,
+            } => {
+                let _ = writeln!(
+                    s,
+                    "  verdict: named: with these effects every channel is at the noise:"
+                );
                 for e in effects {
                     let _ = writeln!(s, "    {e}");
                 }
+                if let Some((b, experiment)) = ambiguous_with {
+                    let _ = writeln!(
+                        s,
+                        "  the first rung is ambiguous with {b}; to tell them apart: {experiment}"
+                    );
+                }
             }
-            Verdict::Ambiguous { a, b, experiment } => {
+            Verdict::Unexplained {
+                mismatches,
+                partial,
+            } => {
                 let _ = writeln!(
                     s,
-                    "  ambiguous: {a} or {b}; to tell them apart: {experiment}"
+                    "  verdict: unexplained: a mismatch the library does not explain"
                 );
-            }
-            Verdict::Nothing { remaining } => {
-                let _ = writeln!(
-                    s,
-                    "  nothing in the library explains it; {} flagged places remain",
-                    remaining.len()
-                );
+                for m in mismatches {
+                    let _ = writeln!(
+                        s,
+                        "    {}: {:.1} noise units; missing: {}",
+                        m.channel, m.noise_units, m.missing_component
+                    );
+                    for l in &m.lives {
+                        let _ = writeln!(s, "      lives in {l}");
+                    }
+                }
+                if !partial.is_empty() {
+                    let _ = writeln!(s, "    named on the way, without reaching the noise:");
+                    for e in partial {
+                        let _ = writeln!(s, "      {e}");
+                    }
+                }
             }
         }
-        s
     }
 }
 

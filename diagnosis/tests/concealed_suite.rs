@@ -36,10 +36,35 @@ fn concealed_effects_suite_on_fresh_noise_seeds() {
     run_suite(1000);
 }
 
+/// The nominal model file with `[uncertain]` marking only what this suite's generator drifts
+/// (discharge coefficient, inlet area, pump flow), written to a scratch file: this suite's
+/// flume has exact sensor offsets and the model file's drive, so a model file that says so is
+/// its true description. (With the nominal file's marks, an inlet-probe offset of 0.03 cm is
+/// explained within the marked bounds by a sea-probe offset and a 1.3 % change of Cq, and a
+/// leak of 1e-3 m^2/s by the pump flow: `tests/verdicts.rs` and docs/diagnosis.md.)
+fn suite_model(root: &std::path::Path) -> (std::path::PathBuf, String) {
+    let text = std::fs::read_to_string(root.join("models/padova-flume.toml")).unwrap();
+    let cut = text
+        .find("[uncertain]")
+        .expect("the nominal model marks its uncertain fields");
+    let marks: Vec<&str> = text[cut..]
+        .lines()
+        .filter(|l| {
+            l.starts_with("\"weir.weir.discharge_coefficient\"")
+                || l.starts_with("\"orifice.inlet.area_m2\"")
+                || l.starts_with("\"pump.pump.flow_m3_s\"")
+        })
+        .collect();
+    assert_eq!(marks.len(), 3);
+    let own = format!("{}[uncertain]\n{}\n", &text[..cut], marks.join("\n"));
+    let path = std::env::temp_dir().join(format!("diag-suite-model-{}.toml", std::process::id()));
+    std::fs::write(&path, &own).unwrap();
+    (path, text)
+}
+
 fn run_suite(seed_offset: u64) {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let model = root.join("models/padova-flume.toml");
-    let text = std::fs::read_to_string(&model).unwrap();
+    let (model, text) = suite_model(&root);
     let mut right = 0;
     let mut effect_cases = 0;
     let mut false_alarms = 0;

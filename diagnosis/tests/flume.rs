@@ -1,6 +1,6 @@
 //! The flume family: the fast reimplementation agrees with plant_emulator on the nominal model,
 //! and the generator is deterministic.
-use diagnosis::flume::{consts_from_model, replay_crest, Flume};
+use diagnosis::flume::{Flume, Present};
 use diagnosis::generator::{generate, suite};
 use diagnosis::model::{Experiment, Rig};
 use plant_emulator::{parse_model, Seconds, Steps};
@@ -20,7 +20,8 @@ fn flume_agrees_with_plant_emulator() {
     let sea = names.iter().position(|c| c.name == "sea.level").unwrap();
     let mut truth = vec![0.0; names.len()];
     let n = 3000;
-    let (mut t, mut u, mut y_lagoon, mut y_sea) = (vec![], vec![], vec![], vec![]);
+    let (mut t, mut u, mut y_lagoon, mut y_sea, mut crest) =
+        (vec![], vec![], vec![], vec![], vec![]);
     for k in 0..n {
         let tk = k as f64 * 0.1;
         // a slow sinusoid plus a fast square component: 0.4 mm and 0.1 mm of crest travel
@@ -32,21 +33,23 @@ fn flume_agrees_with_plant_emulator() {
         u.push(cmd.round());
         y_lagoon.push(truth[lagoon]);
         y_sea.push(truth[sea]);
+        crest.push(st.crest_travel_mm());
         plant.step(&mut st, Steps(cmd.round() as i64), Seconds(0.1));
     }
-    let crest = replay_crest(&plant, &t, &u).unwrap();
+    let true_crest = crest.clone();
     let ex = Experiment {
         name: "x".into(),
         t_s: t,
         u,
-        y: vec![y_lagoon.clone(), crest.clone(), y_sea.clone()],
+        y: vec![y_lagoon.clone(), true_crest, y_sea.clone()],
         train: vec![true; n],
         segment_starts: vec![0],
     };
-    let rig = Flume::new(consts_from_model(&text).unwrap(), vec![ex], vec![crest], 2);
+    let rig = Flume::new(&plant, &text, "padova-flume", vec![ex], Present::ALL, 2).unwrap();
     let mut th: Vec<f64> = rig.base_params().iter().map(|p| p.value).collect();
-    th[3] = y_sea[0] * 0.01;
-    th[4] = y_lagoon[0] * 0.01;
+    let k = th.len();
+    th[k - 2] = y_sea[0] * 0.01;
+    th[k - 1] = y_lagoon[0] * 0.01;
     let mut out = Vec::new();
     rig.simulate(&[], &th, &mut out).unwrap();
     let max_dev = out[0][0]
@@ -60,6 +63,16 @@ fn flume_agrees_with_plant_emulator() {
         max_dev < 1e-3,
         "max |lagoon level difference| = {max_dev} cm"
     );
+    // the drive replay is plant-emulator's own reduced pulse generator: the crest agrees exactly
+    // once the plant's drive, which starts at the equilibrium's hold, has reached the first
+    // command (the replay starts at rest on it)
+    let crest_dev = out[0][1][10..]
+        .iter()
+        .zip(&crest[10..])
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    eprintln!("max |crest difference| = {crest_dev:e} mm");
+    assert!(crest_dev < 1e-9, "max |crest difference| = {crest_dev} mm");
     let swing = y_lagoon.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
         - y_lagoon.iter().fold(f64::INFINITY, |a, &b| a.min(b));
     assert!(

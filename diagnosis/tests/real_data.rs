@@ -1,5 +1,5 @@
 //! Acceptance on the real benchmarks shipped under data/.
-use diagnosis::{diagnose, Request, Verdict};
+use diagnosis::{diagnose, Request};
 use std::path::PathBuf;
 
 fn root() -> PathBuf {
@@ -17,9 +17,7 @@ fn cascaded_tanks_names_overflow_and_flags_the_high_band() {
     req.sample_time_s = Some(4.0);
     let r = diagnose(&req).unwrap();
     eprintln!("{}", r.terminal_summary());
-    let Verdict::Named { effects } = &r.verdict else {
-        panic!("{:?}", r.verdict)
-    };
+    let effects = r.verdict.named_effects();
     assert!(
         effects
             .iter()

@@ -513,6 +513,7 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
         solver,
         finite: true,
         sea: None,
+        uncertain: crate::uncertain::resolve(raw.uncertain.as_ref(), text, origin)?,
     };
     if let Some((spec, at)) = sea {
         plant.sea =

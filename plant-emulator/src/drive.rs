@@ -58,7 +58,35 @@ pub(crate) struct Drive {
     pub table: Vec<(f64, f64)>,
 }
 
+/// The pulse generator's parameters alone: what the reduced drive needs to turn a sequence of
+/// commanded step counts into positions ([`replay_reduced`]). Units: steps (microsteps), s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PulseProfile {
+    /// Top step rate [steps/s].
+    pub max_rate_steps_per_s: f64,
+    /// Acceleration and deceleration [steps/s^2].
+    pub acceleration_steps_per_s2: f64,
+    /// Profile update period [s].
+    pub tick_s: f64,
+    /// Lower end stop [steps].
+    pub min_steps: i64,
+    /// Upper end stop [steps].
+    pub max_steps: i64,
+}
+
 impl Drive {
+    /// The pulse generator's profile of this drive.
+    #[inline]
+    pub fn profile(&self) -> PulseProfile {
+        PulseProfile {
+            max_rate_steps_per_s: self.spec.max_rate_steps_per_s,
+            acceleration_steps_per_s2: self.spec.acceleration_steps_per_s2,
+            tick_s: self.spec.tick_s,
+            min_steps: self.min_steps,
+            max_steps: self.max_steps,
+        }
+    }
+
     pub fn derive(spec: DriveSpec) -> Drive {
         let microsteps_per_rev = (spec.full_steps_per_rev * spec.microsteps_per_step) as f64;
         let steps_per_mm = microsteps_per_rev * spec.worm_ratio / spec.lead_mm;
@@ -160,6 +188,12 @@ impl Pulses {
         self.start_steps + self.planned.signum() * k
     }
 
+    /// Position now (`elapsed_s` into the current tick).
+    #[inline]
+    pub fn end_or_now(&self, tick_s: f64) -> i64 {
+        self.at(self.elapsed_s, tick_s)
+    }
+
     /// Position at the end of the current tick.
     #[inline]
     pub fn end(&self) -> i64 {
@@ -168,8 +202,8 @@ impl Pulses {
 
     /// At a tick boundary: commit the tick and plan the next one toward `target` (already
     /// clamped). Returns true if an end stop stopped the motion.
-    pub fn plan(&mut self, d: &Drive, target: i64) -> bool {
-        let pg = &d.spec;
+    pub fn plan(&mut self, d: &PulseProfile, target: i64) -> bool {
+        let pg = d;
         let tau = pg.tick_s;
         let a = pg.acceleration_steps_per_s2;
         self.start_steps = self.end();
@@ -231,20 +265,47 @@ const TIME_EPS_S: f64 = 1e-12;
 pub(crate) fn advance(
     d: &Drive,
     pulses: &mut Pulses,
-    mut motor: Option<&mut MotorState>,
+    motor: Option<&mut MotorState>,
     target: i64,
     h_s: f64,
     motor_dt_s: f64,
 ) -> bool {
-    let tau = d.spec.tick_s;
-    if motor.is_none()
-        && pulses.planned == 0
-        && pulses.speed_steps_s == 0.0
-        && pulses.start_steps == target
-    {
-        // Reduced model at rest on its target: every tick would plan nothing, so only the tick
-        // phase advances (same bookkeeping as the loop below: a boundary reached exactly stays
-        // pending, elapsed = tick).
+    let p = d.profile();
+    let Some(m) = motor else {
+        return advance_reduced(&p, pulses, target, h_s);
+    };
+    let tau = p.tick_s;
+    let mut rem = h_s;
+    let mut hit = false;
+    while rem > TIME_EPS_S {
+        if pulses.elapsed_s >= tau * (1.0 - 1e-9) {
+            hit |= pulses.plan(&p, target);
+        }
+        let piece = rem.min(tau - pulses.elapsed_s).max(0.0);
+        let n = ((piece / motor_dt_s) - 1e-9).ceil().max(1.0);
+        let dt = piece / n;
+        let mut e = pulses.elapsed_s;
+        for _ in 0..(n as u64) {
+            let (c, s) = d.cos_sin(pulses.at(e, tau));
+            let i = d.motor.peak_current_a;
+            d.motor.rk4(m, i * c, i * s, dt);
+            e += dt;
+        }
+        hit |= end_stop(d, m);
+        pulses.elapsed_s += piece;
+        rem -= piece;
+    }
+    hit
+}
+
+/// The reduced drive (rotor = pulse count) advanced by `h_s`. Returns true if an end stop
+/// stopped the motion.
+fn advance_reduced(p: &PulseProfile, pulses: &mut Pulses, target: i64, h_s: f64) -> bool {
+    let tau = p.tick_s;
+    if pulses.planned == 0 && pulses.speed_steps_s == 0.0 && pulses.start_steps == target {
+        // At rest on its target: every tick would plan nothing, so only the tick phase advances
+        // (same bookkeeping as the loop below: a boundary reached exactly stays pending,
+        // elapsed = tick).
         let total = pulses.elapsed_s + h_s;
         let k = (total / tau - 1e-9).floor().max(0.0);
         pulses.elapsed_s = total - k * tau;
@@ -254,25 +315,36 @@ pub(crate) fn advance(
     let mut hit = false;
     while rem > TIME_EPS_S {
         if pulses.elapsed_s >= tau * (1.0 - 1e-9) {
-            hit |= pulses.plan(d, target);
+            hit |= pulses.plan(p, target);
         }
         let piece = rem.min(tau - pulses.elapsed_s).max(0.0);
-        if let Some(m) = motor.as_deref_mut() {
-            let n = ((piece / motor_dt_s) - 1e-9).ceil().max(1.0);
-            let dt = piece / n;
-            let mut e = pulses.elapsed_s;
-            for _ in 0..(n as u64) {
-                let (c, s) = d.cos_sin(pulses.at(e, tau));
-                let i = d.motor.peak_current_a;
-                d.motor.rk4(m, i * c, i * s, dt);
-                e += dt;
-            }
-            hit |= end_stop(d, m);
-        }
         pulses.elapsed_s += piece;
         rem -= piece;
     }
     hit
+}
+
+/// Replay the reduced drive (the pulse generator's trapezoidal profile, rotor = pulse count) on
+/// recorded commands: starting at rest on `start_steps`, `targets[k]` (clamped to the end stops)
+/// is commanded for `dt_s[k]` seconds; `out_steps[k]` is the position at the start of interval
+/// `k`, before its command acts. The same bookkeeping as [`crate::Plant::step`] at reduced
+/// fidelity, without the hydraulics. Allocates only to grow `out_steps`.
+pub fn replay_reduced(
+    p: &PulseProfile,
+    start_steps: i64,
+    targets: &[i64],
+    dt_s: &[f64],
+    out_steps: &mut Vec<i64>,
+) {
+    let mut pulses = Pulses::at_rest(start_steps, p.tick_s);
+    out_steps.clear();
+    for (&t, &dt) in targets.iter().zip(dt_s) {
+        out_steps.push(pulses.end_or_now(p.tick_s));
+        let target = t.clamp(p.min_steps, p.max_steps);
+        if dt > 0.0 {
+            advance_reduced(p, &mut pulses, target, dt);
+        }
+    }
 }
 
 /// Mechanical end stops on the rotor (full fidelity): clamp the angle, stop the rotor.

@@ -19,6 +19,7 @@
 //! - `scale`: [`Plant::with_scaled_parameter`] for plant variations.
 //! - `plant`: [`Plant`], [`PlantState`], stepping, equilibrium, sensing, truth.
 //! - `error`: [`ModelError`], [`PlantError`].
+//! - `uncertain`: the `[uncertain]` table (fields a recalibration may move, with bounds).
 //! - [`saint_venant`]: optional 1-D shallow-water channel of the sea basin and lagoon, a
 //!   higher-fidelity second opinion on the two volumes, offline (crest-forced) or in the loop.
 //! - `sea`: the model file's `[sea]` choice; couples the channel into [`Plant::step`] in place
@@ -52,9 +53,12 @@ mod scale;
 mod sea;
 mod sensors;
 pub mod stepper;
+mod uncertain;
 
+pub use drive::{replay_reduced, PulseProfile};
 pub use error::{ModelError, ModelErrorKind, PlantError};
 pub use plant::{ChannelInfo, Fidelity, Health, Plant, PlantState, StepReport};
+pub use uncertain::UncertainField;
 pub use wire::{Seconds, Steps};
 
 /// Read a model file and build the plant. Errors name the path.

@@ -45,6 +45,8 @@ pub(crate) struct RawModel {
     pub drive: Option<Spanned<RawDrive>>,
     #[serde(default)]
     pub sea: Option<RawSea>,
+    #[serde(default)]
+    pub uncertain: Option<crate::uncertain::RawUncertain>,
 }
 
 /// Component kinds, i.e. the allowed top-level tables (used to classify unknown kinds).
@@ -60,6 +62,7 @@ pub(crate) const ROOT_KEYS: &[&str] = &[
     "potentiometer",
     "drive",
     "sea",
+    "uncertain",
 ];
 
 #[derive(Debug, Deserialize)]

@@ -90,6 +90,8 @@ pub struct Plant {
     pub(crate) finite: bool,
     /// The Saint-Venant channel in place of the two volumes (`[sea]`), `None` for the default.
     pub(crate) sea: Option<crate::sea::Sea>,
+    /// The fields the model file marks uncertain (`[uncertain]`, src/uncertain.rs).
+    pub(crate) uncertain: Vec<crate::uncertain::UncertainField>,
 }
 
 /// The evolving state (owned by the caller).
@@ -194,6 +196,15 @@ impl Plant {
         let mut p = self.clone();
         p.fidelity = f;
         p
+    }
+    /// The fields the model file marks uncertain, with their bounds (`[uncertain]`).
+    pub fn uncertain(&self) -> &[crate::uncertain::UncertainField] {
+        &self.uncertain
+    }
+    /// The reduced drive's pulse-generator profile (for replaying commands without the
+    /// hydraulics: [`crate::replay_reduced`]).
+    pub fn pulse_profile(&self) -> crate::PulseProfile {
+        self.drive.profile()
     }
     /// Microsteps per mm of crest travel.
     pub fn steps_per_mm(&self) -> f64 {

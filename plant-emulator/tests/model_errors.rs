@@ -223,3 +223,83 @@ fn a_huge_microstep_division_is_refused_not_allocated() {
     let ok = variant("microsteps_per_step = 16 ", "microsteps_per_step = 4096 ");
     assert!(parse_model(&ok, "models/ok.toml").is_ok());
 }
+
+#[test]
+fn the_nominal_model_marks_its_uncertain_fields_with_bounds_around_their_values() {
+    let p = parse_model(NOMINAL, "padova").expect("nominal model");
+    let marks = p.uncertain();
+    for path in [
+        "weir.weir.discharge_coefficient",
+        "orifice.inlet.area_m2",
+        "pump.pump.flow_m3_s",
+        "drive.pulse_generator.max_rate_steps_per_s",
+        "drive.pulse_generator.acceleration_steps_per_s2",
+        "probe.probe_inlet.offset_cm",
+        "probe.probe_sea.offset_cm",
+        "potentiometer.weir_pot.offset_mm",
+    ] {
+        let m = marks
+            .iter()
+            .find(|m| m.path == path)
+            .unwrap_or_else(|| panic!("{path} not marked"));
+        assert!(
+            m.low < m.value && m.value < m.high || m.low <= m.value && m.value <= m.high,
+            "{m:?}"
+        );
+        assert_eq!(m.line, line_of(NOMINAL, &format!("\"{path}\"")), "{m:?}");
+    }
+    assert_eq!(
+        marks
+            .iter()
+            .find(|m| m.path == "weir.weir.discharge_coefficient")
+            .unwrap()
+            .value,
+        0.42
+    );
+}
+
+#[test]
+fn an_uncertain_mark_on_a_field_that_does_not_exist_names_its_line_and_path() {
+    let text = variant("\"orifice.inlet.area_m2\"", "\"orifice.inlet.aera_m2\"");
+    let shown = reject(&text, K::UnknownParameter);
+    let line = line_of(&text, "\"orifice.inlet.aera_m2\"");
+    assert!(
+        shown.starts_with(&format!("models/bad.toml:{line}:")),
+        "{shown}"
+    );
+    assert!(
+        shown.contains("uncertain.\"orifice.inlet.aera_m2\""),
+        "{shown}"
+    );
+    // a component name that does not exist is the same error
+    let text = variant("\"orifice.inlet.area_m2\"", "\"orifice.outlet.area_m2\"");
+    reject(&text, K::UnknownParameter);
+}
+
+#[test]
+fn uncertain_bounds_that_exclude_the_files_value_are_refused() {
+    let text = variant("= [0.30, 0.60]", "= [0.50, 0.60]");
+    let shown = reject(&text, K::InvalidValue);
+    let line = line_of(&text, "= [0.50, 0.60]");
+    assert!(
+        shown.starts_with(&format!("models/bad.toml:{line}:")),
+        "{shown}"
+    );
+    assert!(shown.contains("contain the file's value 0.42"), "{shown}");
+}
+
+#[test]
+fn uncertain_bounds_that_are_not_an_ordered_finite_pair_are_refused() {
+    for bad in ["= [0.60, 0.30]", "= [0.30, nan]", "= [0.30]", "= \"wide\""] {
+        let text = variant("= [0.30, 0.60]", bad);
+        let e = parse_model(&text, "models/bad.toml").expect_err(bad);
+        assert!(
+            matches!(e.kind(), K::InvalidValue | K::WrongType),
+            "{bad}: {e}"
+        );
+        assert!(
+            e.to_string().contains("discharge_coefficient"),
+            "{bad}: {e}"
+        );
+    }
+}

@@ -1,0 +1,276 @@
+//! The flume's two-volume hydraulics with the state-side effects of the library: Rampazzo et
+//! al. (2019) eqs (2)-(5), reimplemented for fitting speed (one RK4 step per half sample instead
+//! of plant-emulator's network at 10 ms; `tests/flume.rs` pins the two together).
+//!
+//! Equations (SI): `Ac dhc/dt = Qin - Qf - Qw - Qs,c - Ql,c`, `At dhm/dt = Qf - Ql,m - Qs,m`,
+//! `Qf = Af sqrt(2 g |hc - hm|) sign(hc - hm)` (laminar below `laminar_head_m`, as the
+//! emulator), `Qw = Cq B sqrt(2 g) (hc - hp)^1.5`, `hp = crest_at_zero + travel`. Effects: pump
+//! curve `Qin = Q0 (1 - beta (hc - 0.335 m))`; head-dependent `Cq (1 + gamma (H - 0.035 m) /
+//! 0.035 m)`; spill of either volume over a margin `Qs = 0.42 w sqrt(2 g) (h - hs)^1.5` above
+//! `hs` (Poleni, a broad sharp margin); leakage of either volume `Ql = k h` (laminar seepage
+//! through the floor or a seal, Darcy); inlet water inertia `tau dQf/dt = Qf,static - Qf`.
+//! Valid while the crest is below the sea level's range and levels stay inside the basins.
+
+use plant_emulator::hydraulics::{orifice_flow_m3_s, weir_flow_m3_s, G_M_S2};
+
+/// Nominal hydraulic constants (read from a plant-emulator model file).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlumeConsts {
+    /// Sea control volume area Ac [m^2].
+    pub sea_area_m2: f64,
+    /// Lagoon area At [m^2].
+    pub lagoon_area_m2: f64,
+    /// Effective inlet area Af [m^2].
+    pub inlet_area_m2: f64,
+    /// Laminar transition head [m].
+    pub laminar_head_m: f64,
+    /// Weir width B [m].
+    pub weir_width_m: f64,
+    /// Discharge coefficient Cq [-].
+    pub discharge_coefficient: f64,
+    /// Crest height at zero travel [m].
+    pub crest_at_zero_m: f64,
+    /// Pump flow Q0 [m^3/s].
+    pub pump_flow_m3_s: f64,
+}
+
+/// A spill over a margin: level [m] above the volume's floor and width [m] (width 0 = none).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Spill {
+    /// Margin level hs [m].
+    pub level_m: f64,
+    /// Spill width w [m] (0 = none).
+    pub width_m: f64,
+}
+
+impl Spill {
+    /// Spill flow [m^3/s] at level `h_m`: `0.42 w sqrt(2 g) (h - hs)^1.5` above the margin.
+    #[inline]
+    pub fn flow_m3_s(&self, h_m: f64) -> f64 {
+        if self.width_m > 0.0 && h_m > self.level_m {
+            let d = h_m - self.level_m;
+            0.42 * self.width_m * (2.0 * G_M_S2).sqrt() * d * d.sqrt()
+        } else {
+            0.0
+        }
+    }
+}
+
+/// Effect parameters in physical units; every field at its null value by default.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct FlumeEffects {
+    /// Backlash between lead screw and weir [mm].
+    pub backlash_mm: f64,
+    /// Transport delay between command and drive [s].
+    pub delay_s: f64,
+    /// Inlet probe offset [cm].
+    pub probe_offset_cm: f64,
+    /// Inlet probe lag [s].
+    pub probe_lag_s: f64,
+    /// Inlet probe saturation [cm] (0 = none).
+    pub probe_max_cm: f64,
+    /// Sea probe offset [cm].
+    pub sea_probe_offset_cm: f64,
+    /// Sea probe lag [s].
+    pub sea_probe_lag_s: f64,
+    /// Sea probe saturation [cm] (0 = none).
+    pub sea_probe_max_cm: f64,
+    /// Weir potentiometer offset [mm].
+    pub pot_offset_mm: f64,
+    /// Spill level of the sea basin [m] and spill width [m] (width 0 = none).
+    pub spill: (f64, f64),
+    /// Spill of the lagoon over its margins.
+    pub lagoon_spill: Spill,
+    /// Lagoon leakage coefficient [m^2/s].
+    pub leak_m2_per_s: f64,
+    /// Sea-basin leakage coefficient [m^2/s].
+    pub sea_leak_m2_per_s: f64,
+    /// Pump curve slope [1/m].
+    pub pump_beta_per_m: f64,
+    /// Relative discharge-coefficient slope with head [-].
+    pub cd_gamma: f64,
+    /// Inlet water inertia time constant [s].
+    pub inlet_tau_s: f64,
+    /// Dead zone of the drive [mm]: the weir stays put until the screw is this far from where it
+    /// last stopped (0 = none).
+    pub dead_zone_mm: f64,
+    /// Crest speed above which the stepper loses steps [mm/s] (0 = none): the motion above the
+    /// rate is lost for good.
+    pub missed_above_mm_s: f64,
+    /// Seiche mode of the sea basin at the sea probe (kappa 0 = none), forced by the weir
+    /// discharge.
+    pub seiche: Seiche,
+    /// Seiche mode of the lagoon at the inlet probe (kappa 0 = none), forced by the exchange
+    /// flow through the inlet.
+    pub lagoon_seiche: Seiche,
+}
+
+/// Hydraulic state: sea level, lagoon level [m], inlet flow [m^3/s] (used with inertia).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlumeState {
+    /// hc [m].
+    pub sea_m: f64,
+    /// hm [m].
+    pub lagoon_m: f64,
+    /// Qf [m^3/s].
+    pub inlet_m3_s: f64,
+}
+
+/// Weir discharge [m^3/s] at sea level `sea_m` over a crest at `crest_m` (eq. 4 of the paper
+/// with the head-dependent coefficient of [`FlumeEffects::cd_gamma`]).
+#[inline]
+pub fn weir_q(c: &FlumeConsts, e: &FlumeEffects, sea_m: f64, crest_m: f64) -> f64 {
+    let head = sea_m - crest_m;
+    let cq = (c.discharge_coefficient * (1.0 + e.cd_gamma * (head - 0.035) / 0.035)).max(0.0);
+    weir_flow_m3_s(cq, c.weir_width_m, sea_m, crest_m)
+}
+
+/// A seiche mode of a basin seen by a probe: the surface displacement `z` [m] at the probe
+/// obeys `z'' + 2 zeta w z' + w^2 z = kappa dQ/dt` (w = 2 pi / period), a damped oscillator
+/// forced by changes of a flow `Q` [m^3/s] drawn at one end of the basin (the weir discharge
+/// for the sea basin, the exchange flow for the lagoon). Lumped single-mode model; the
+/// fundamental period of a closed rectangular basin is Merian's `T = 2 L / sqrt(g h)` (4.4 s
+/// across the 4.0 m sea basin, 7.6 s along the 6.9 m lagoon, at 0.335 m). Valid for small
+/// displacements (linear waves). `kappa` [1/m^2] null 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Seiche {
+    /// Forcing gain kappa [1/m^2] (0 = none).
+    pub kappa_per_m2: f64,
+    /// Period [s].
+    pub period_s: f64,
+    /// Damping ratio [-].
+    pub zeta: f64,
+    /// Displacement [m] and its rate [m/s].
+    pub z_m: f64,
+    /// dz/dt [m/s].
+    pub dz_m_s: f64,
+}
+
+impl Seiche {
+    /// Advance by `dt_s` with forcing `dq_dt` [m^3/s^2] (semi-implicit Euler; stable for
+    /// `dt_s` well below `period_s / (2 pi)`; callers sub-step to 10 ms).
+    pub fn step(&mut self, dq_dt: f64, dt_s: f64) {
+        if self.kappa_per_m2 == 0.0 || self.period_s <= 0.0 {
+            return;
+        }
+        let w = 2.0 * std::f64::consts::PI / self.period_s;
+        let acc = self.kappa_per_m2 * dq_dt - 2.0 * self.zeta * w * self.dz_m_s - w * w * self.z_m;
+        self.dz_m_s += acc * dt_s;
+        self.z_m += self.dz_m_s * dt_s;
+    }
+
+    /// Add the mode's displacement [cm] to `y_cm`, forced by the flow series `q_m3_s` sampled
+    /// at `dt_s` (10 sub-steps per sample).
+    pub fn add_to(&self, y_cm: &mut [f64], q_m3_s: &[f64], dt_s: f64) {
+        if self.kappa_per_m2 == 0.0 || q_m3_s.is_empty() {
+            return;
+        }
+        let mut m = *self;
+        let mut q_prev = q_m3_s[0];
+        let h = dt_s / 10.0;
+        for (y, &q) in y_cm.iter_mut().zip(q_m3_s) {
+            let f = (q - q_prev) / dt_s.max(1e-9);
+            q_prev = q;
+            for _ in 0..10 {
+                m.step(f, h);
+            }
+            *y += m.z_m * 100.0;
+        }
+    }
+}
+
+#[inline(always)]
+fn deriv(c: &FlumeConsts, e: &FlumeEffects, s: &FlumeState, crest_m: f64) -> [f64; 3] {
+    let qin = c.pump_flow_m3_s * (1.0 - e.pump_beta_per_m * (s.sea_m - 0.335));
+    let qf_static = orifice_flow_m3_s(c.inlet_area_m2, s.sea_m - s.lagoon_m, c.laminar_head_m);
+    let qf = if e.inlet_tau_s > 0.0 {
+        s.inlet_m3_s
+    } else {
+        qf_static
+    };
+    let qw = weir_q(c, e, s.sea_m, crest_m);
+    let qs = Spill {
+        level_m: e.spill.0,
+        width_m: e.spill.1,
+    }
+    .flow_m3_s(s.sea_m);
+    let qs_m = e.lagoon_spill.flow_m3_s(s.lagoon_m);
+    let ql = e.leak_m2_per_s * s.lagoon_m.max(0.0);
+    let ql_c = e.sea_leak_m2_per_s * s.sea_m.max(0.0);
+    let dq = if e.inlet_tau_s > 0.0 {
+        (qf_static - s.inlet_m3_s) / e.inlet_tau_s
+    } else {
+        0.0
+    };
+    [
+        (qin - qf - qw - qs - ql_c) / c.sea_area_m2,
+        (qf - ql - qs_m) / c.lagoon_area_m2,
+        dq,
+    ]
+}
+
+/// The exchange flow through the inlet [m^3/s] in state `s` (the inertial flow when the
+/// inertia effect is on, else the static orifice law).
+pub fn inlet_q(c: &FlumeConsts, e: &FlumeEffects, s: &FlumeState) -> f64 {
+    if e.inlet_tau_s > 0.0 {
+        s.inlet_m3_s
+    } else {
+        orifice_flow_m3_s(c.inlet_area_m2, s.sea_m - s.lagoon_m, c.laminar_head_m)
+    }
+}
+
+/// One RK4 step of length `h_s` with the crest moving linearly from `crest0_m` to `crest1_m`.
+pub fn step(
+    c: &FlumeConsts,
+    e: &FlumeEffects,
+    s: &mut FlumeState,
+    crest0_m: f64,
+    crest1_m: f64,
+    h_s: f64,
+) {
+    let mid = 0.5 * (crest0_m + crest1_m);
+    let add = |s: &FlumeState, k: &[f64; 3], f: f64| FlumeState {
+        sea_m: s.sea_m + f * k[0],
+        lagoon_m: s.lagoon_m + f * k[1],
+        inlet_m3_s: s.inlet_m3_s + f * k[2],
+    };
+    let k1 = deriv(c, e, s, crest0_m);
+    let k2 = deriv(c, e, &add(s, &k1, 0.5 * h_s), mid);
+    let k3 = deriv(c, e, &add(s, &k2, 0.5 * h_s), mid);
+    let k4 = deriv(c, e, &add(s, &k3, h_s), crest1_m);
+    let w = |i: usize| (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) * h_s / 6.0;
+    s.sea_m += w(0);
+    s.lagoon_m += w(1);
+    s.inlet_m3_s += w(2);
+}
+
+/// Read the hydraulic constants from a plant-emulator model file's text.
+pub fn consts_from_model(text: &str) -> Option<FlumeConsts> {
+    let v: toml::Value = toml::from_str(text).ok()?;
+    let f = |t: &toml::Value, k: &str| t.get(k).and_then(|x| x.as_float());
+    let vol = |name: &str| {
+        v.get("volume")?
+            .as_array()?
+            .iter()
+            .find(|t| t.get("name").and_then(|n| n.as_str()) == Some(name))
+            .cloned()
+    };
+    let first = |k: &str| v.get(k)?.as_array()?.first().cloned();
+    let (sea, lag, ori, weir, pump) = (
+        vol("sea")?,
+        vol("lagoon")?,
+        first("orifice")?,
+        first("weir")?,
+        first("pump")?,
+    );
+    Some(FlumeConsts {
+        sea_area_m2: f(&sea, "area_m2")?,
+        lagoon_area_m2: f(&lag, "area_m2")?,
+        inlet_area_m2: f(&ori, "area_m2")?,
+        laminar_head_m: f(&ori, "laminar_head_m")?,
+        weir_width_m: f(&weir, "width_m")?,
+        discharge_coefficient: f(&weir, "discharge_coefficient")?,
+        crest_at_zero_m: f(&weir, "crest_at_zero_m")?,
+        pump_flow_m3_s: f(&pump, "flow_m3_s")?,
+    })
+}

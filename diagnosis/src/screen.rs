@@ -1,0 +1,129 @@
+//! The ladder's screen: which candidate effects are worth a full fit. For each candidate and
+//! each of its starting points, one Gauss-Newton step from that point in which the effect's
+//! parameters and every free parameter of the current model move together predicts the cost the
+//! candidate can reach; the ladder fully fits only the most promising few.
+//!
+//! Method (a linearised score test, Rao 1948; the Lagrange-multiplier form of Silvey 1959): with
+//! `r_s` the weighted training residual at the current model plus the effect at start `s`,
+//! `J_b` the Jacobian of the current model's free parameters (evaluated once per rung at the
+//! current optimum) and `J_e` the effect's columns at `s` (forward differences), the predicted
+//! cost is `|r_s|^2 - g' (A'A)^-1 g` with `A = [J_b J_e]`, `g = A' r_s`. Co-adjustment of the
+//! recalibrated fields is what makes it fair to an effect that mostly looks like a field (a
+//! leak and the pump flow): screening with the fields held would rank it last. Cost: `1 + k_e`
+//! simulations per start instead of a fit.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::effects::Effect;
+use crate::engine::{par_map, Problem};
+use crate::model::Param;
+
+/// A candidate's best starting point and the cost the screen predicts from it.
+#[derive(Clone, Debug)]
+pub struct Screened {
+    /// Parameter vector at the best start (current model ++ the effect at that start).
+    pub theta: Vec<f64>,
+    /// Predicted training cost (sum of squared weighted residuals).
+    pub predicted_cost: f64,
+}
+
+fn train(p: &Problem, effects: &[Effect], th: &[f64]) -> Option<Vec<f64>> {
+    let r = p.residuals(effects, th).ok()?.train_w;
+    r.iter().all(|v| v.is_finite()).then_some(r)
+}
+
+/// Forward-difference column of parameter `i` (step 1e-6 of its box, inward at a bound).
+fn column(
+    p: &Problem,
+    effects: &[Effect],
+    th: &[f64],
+    r: &[f64],
+    q: &Param,
+    i: usize,
+) -> Option<Vec<f64>> {
+    let w = (q.hi - q.lo).abs().max(1e-12);
+    let mut h = 1e-6 * w.max(th[i].abs());
+    if th[i] + h > q.hi {
+        h = -h;
+    }
+    let mut t = th.to_vec();
+    t[i] += h;
+    let rt = train(p, effects, &t)?;
+    Some(rt.iter().zip(r).map(|(a, b)| (a - b) / h).collect())
+}
+
+/// The current model's Jacobian over its free parameters `params` (base ++ effects) at `theta`.
+pub fn current_jacobian(
+    p: &Problem,
+    effects: &[Effect],
+    params: &[Param],
+    theta: &[f64],
+    threads: usize,
+) -> Option<DMatrix<f64>> {
+    let r = train(p, effects, theta)?;
+    let free: Vec<usize> = (0..params.len()).filter(|&i| params[i].free).collect();
+    let cols = par_map(&free, threads, |&i| {
+        column(p, effects, theta, &r, &params[i], i)
+    });
+    let n = r.len();
+    let mut j = DMatrix::zeros(n, free.len());
+    for (c, col) in cols.into_iter().enumerate() {
+        j.set_column(c, &DVector::from_vec(col?));
+    }
+    Some(j)
+}
+
+/// Screen `effect` on top of the current structure `effects` at `theta` with the current
+/// Jacobian `jb`: the best of its starts (the null value and its extra starting points).
+pub fn screen(
+    p: &Problem,
+    effects: &[Effect],
+    theta: &[f64],
+    jb: &DMatrix<f64>,
+    effect: &Effect,
+) -> Option<Screened> {
+    let mut effs = effects.to_vec();
+    effs.push(effect.clone());
+    let null: Vec<f64> = effect.params.iter().map(|q| q.value).collect();
+    let mut best: Option<Screened> = None;
+    for s in std::iter::once(&null).chain(effect.starts.iter()) {
+        let mut th = theta.to_vec();
+        th.extend(s.iter().copied());
+        let Some(r) = train(p, &effs, &th) else {
+            continue;
+        };
+        let o = theta.len();
+        let mut je = Vec::new();
+        for (k, q) in effect.params.iter().enumerate() {
+            match column(p, &effs, &th, &r, q, o + k) {
+                Some(c) => je.push(c),
+                None => break,
+            }
+        }
+        if je.len() != effect.params.len() {
+            continue;
+        }
+        let n = r.len();
+        let kb = jb.ncols();
+        let mut a = DMatrix::zeros(n, kb + je.len());
+        a.view_mut((0, 0), (n, kb)).copy_from(jb);
+        for (k, c) in je.into_iter().enumerate() {
+            a.set_column(kb + k, &DVector::from_vec(c));
+        }
+        let rv = DVector::from_vec(r);
+        let g = a.transpose() * &rv;
+        let mut ata = a.transpose() * &a;
+        for d in 0..ata.nrows() {
+            ata[(d, d)] += 1e-9 * ata[(d, d)].max(1e-300);
+        }
+        let Some(ch) = ata.cholesky() else { continue };
+        let cost = rv.norm_squared() - g.dot(&ch.solve(&g));
+        if best.as_ref().is_none_or(|b| cost < b.predicted_cost) {
+            best = Some(Screened {
+                theta: th,
+                predicted_cost: cost.max(0.0),
+            });
+        }
+    }
+    best
+}
