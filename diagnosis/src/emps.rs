@@ -12,9 +12,20 @@
 //! carriage (the benchmark notes unmodelled flexibility excited by force pulses).
 
 use crate::effects::{self, Effect, EffectKind};
-use crate::error::SimError;
+use crate::error::{DiagnoseError, SimError};
 use crate::localise;
 use crate::model::{ChannelSpec, Experiment, Param, Rig};
+
+/// Units of the drive voltage `u` (`vir`, V).
+const VOLTS: &[(&str, f64)] = &[("V", 1.0)];
+/// Units of the position `q`.
+const METRES: &[(&str, f64)] = &[("m", 1.0), ("mm", 1e-3), ("um", 1e-6)];
+
+/// The family's ports with their units, input first (the table a column mapping is read with).
+pub const PORTS: &[(&str, &[(&str, f64)])] = &[("u", VOLTS), ("q", METRES)];
+
+/// Length of the alternate training / held-out blocks [s].
+pub const BLOCK_S: f64 = 2.0;
 
 /// Preprocessed EMPS data.
 pub struct Emps {
@@ -114,6 +125,24 @@ impl Emps {
             exps: vec![exp],
             mass_nominal_kg,
         })
+    }
+
+    /// Preprocess a recorded experiment (`u` = drive voltage vir [V], `y[0]` = position [m]) with
+    /// the model file's `gtau_n_per_v` (force = gtau vir [N]) and nominal `mass_kg`; an error
+    /// names a missing key, or a record too short to preprocess.
+    pub fn from_model(e: &Experiment, v: &toml::Value, path: &str) -> Result<Self, DiagnoseError> {
+        let gtau = crate::num(v, "gtau_n_per_v", path)?;
+        let mass = crate::num(v, "mass_kg", path)?;
+        let force: Vec<f64> = e.u.iter().map(|x| gtau * x).collect();
+        match e.y.first() {
+            Some(q) if q.len() == e.t_s.len() && force.len() == q.len() => {
+                Ok(Self::new(&e.t_s, q, &force, mass, BLOCK_S)?)
+            }
+            _ => Err(DiagnoseError::Columns(format!(
+                "experiment `{}`: the EMPS family needs t, u and q of equal length",
+                e.name
+            ))),
+        }
     }
 }
 

@@ -22,6 +22,7 @@ pub mod model;
 pub mod recording;
 pub mod report;
 pub mod tanks;
+pub mod untouched;
 
 use std::path::PathBuf;
 
@@ -47,6 +48,11 @@ pub struct Request {
     pub holdout_fraction: f64,
     /// Sample time [s] when the mapping has no `t`.
     pub sample_time_s: Option<f64>,
+    /// Mapping of an untouched test experiment, never seen while fitting or selecting: scored
+    /// once after the ladder ([`untouched`]). In `test_recording`, or else in the same file.
+    pub test_columns: Option<String>,
+    /// Recording holding the test experiment, when it is not `recording`.
+    pub test_recording: Option<PathBuf>,
 }
 
 impl Request {
@@ -59,6 +65,8 @@ impl Request {
             holdout_columns: None,
             holdout_fraction: 0.3,
             sample_time_s: None,
+            test_columns: None,
+            test_recording: None,
         }
     }
 }
@@ -229,11 +237,15 @@ pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
             })
         }
     };
-    report::build(
+    // read and checked now, on a rig of its own; scored once, after the ladder
+    let test = untouched::prepare(request, family, &v, &mpath)?;
+    let mut report = report::build(
         rig.as_ref(),
         &mpath,
         &request.recording.display().to_string(),
         &text,
         t0,
-    )
+    )?;
+    report.test = test.map(|t| t.score(&report)).transpose()?;
+    Ok(report)
 }

@@ -67,6 +67,8 @@ pub struct Report {
     pub improved_model_toml: String,
     /// Wall time of the diagnosis [s].
     pub wall_time_s: f64,
+    /// The untouched test experiment's scores, when the request names one.
+    pub test: Option<crate::untouched::TestReport>,
     /// Held-out residuals before/after per channel (for the plots), `(t_s, before, after)`.
     #[serde(skip)]
     pub plot: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)>,
@@ -241,6 +243,7 @@ pub fn build(
         verdict,
         improved_model_toml: improved,
         wall_time_s: t0.elapsed().as_secs_f64(),
+        test: None,
         plot,
     })
 }
@@ -322,6 +325,9 @@ impl Report {
                     remaining.len()
                 );
             }
+        }
+        if let Some(t) = &self.test {
+            s.push_str(&t.summary_line(&self.channels));
         }
         s
     }

@@ -11,7 +11,7 @@
 //! physics), linear leakage from the lower tank (`-k_leak x2`).
 
 use crate::effects::{self, Effect, EffectKind};
-use crate::error::SimError;
+use crate::error::{DiagnoseError, SimError};
 use crate::localise;
 use crate::model::{ChannelSpec, Experiment, Param, Rig};
 
@@ -22,6 +22,29 @@ pub struct TanksNominal {
     pub k: [f64; 4],
     /// RK4 sub-steps per sample.
     pub substeps: usize,
+}
+
+/// Units of the family's ports: the pump input `u` and the lower-tank level `y`, both in sensor
+/// volts.
+const VOLTS: &[(&str, f64)] = &[("V", 1.0), ("mV", 1e-3)];
+
+/// The family's ports with their units, input first (the table a column mapping is read with).
+pub const PORTS: &[(&str, &[(&str, f64)])] = &[("u", VOLTS), ("y", VOLTS)];
+
+impl TanksNominal {
+    /// The nominal values of a model file's `[parameters]` table (`k1_sqrt_v_per_s`,
+    /// `k2_sqrt_v_per_s`, `k3_sqrt_v_per_s`, `k4_per_s`, `substeps`, clamped to 1-1000); an
+    /// error names the missing or non-finite key and the file.
+    pub fn from_model(v: &toml::Value, path: &str) -> Result<Self, DiagnoseError> {
+        let k = [
+            crate::num(v, "k1_sqrt_v_per_s", path)?,
+            crate::num(v, "k2_sqrt_v_per_s", path)?,
+            crate::num(v, "k3_sqrt_v_per_s", path)?,
+            crate::num(v, "k4_per_s", path)?,
+        ];
+        let substeps = crate::num(v, "substeps", path)?.clamp(1.0, 1000.0) as usize;
+        Ok(Self { k, substeps })
+    }
 }
 
 /// The assembled family on its experiments.
@@ -41,10 +64,11 @@ const X_REF_V: f64 = 5.0;
 const HYSTERESIS_WIDTH_V: f64 = 0.05;
 
 impl Tanks {
-    /// The family on recorded experiments (first = estimation, the rest held out; every
-    /// experiment after the first starts with its lower level at the first reading and its
-    /// upper level shared with the first experiment's initial estimate, the benchmark's
-    /// convention that both records start from the same unknown state).
+    /// The family on recorded experiments (first = estimation; the rest held out or, on the
+    /// test rig of [`crate::untouched`], the untouched test experiment). Every experiment after
+    /// the first starts with its lower level at the first reading and its upper level shared
+    /// with the first experiment's initial estimate, the benchmark's convention that both
+    /// records start from the same unknown state.
     pub fn new(nominal: TanksNominal, exps: Vec<Experiment>) -> Self {
         Self { nominal, exps }
     }
