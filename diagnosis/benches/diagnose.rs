@@ -1,5 +1,6 @@
-//! Speed of a whole diagnosis: Cascaded Tanks (target < 10 s) and, with `DIAG_BENCH_LONG=1`, a
-//! 2-hour flume recording at 10 Hz against the whole library (target < 60 s).
+//! Speed of a whole diagnosis: Cascaded Tanks (target < 10 s; rungs chosen on uEst/yEst, yVal
+//! scored once as the untouched test) and, with `DIAG_BENCH_LONG=1`, a 2-hour flume recording
+//! at 10 Hz against the whole library (target < 60 s).
 use criterion::{criterion_group, criterion_main, Criterion};
 use diagnosis::generator::{generate, suite};
 use diagnosis::{diagnose, Request};
@@ -16,11 +17,11 @@ fn tanks(c: &mut Criterion) {
         root().join("data/cascaded-tanks/dataBenchmark.csv"),
         "u=uEst[V],y=yEst[V]",
     );
-    req.holdout_columns = Some("u=uVal[V],y=yVal[V]".into());
+    req.test_columns = Some("u=uVal[V],y=yVal[V]".into());
     req.sample_time_s = Some(4.0);
     let mut g = c.benchmark_group("diagnose");
     g.sample_size(10).measurement_time(Duration::from_secs(60));
-    g.bench_function("cascaded tanks, whole library", |b| {
+    g.bench_function("cascaded tanks, whole library, yVal untouched", |b| {
         b.iter(|| diagnose(&req).unwrap())
     });
     if std::env::var_os("DIAG_BENCH_LONG").is_some() {
