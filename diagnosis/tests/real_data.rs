@@ -1,5 +1,6 @@
 //! Acceptance on the real benchmarks shipped under data/: fit and select on the estimation
 //! record only, then score the benchmark's own test record once, untouched.
+use diagnosis::engine::FittedModel;
 use diagnosis::{diagnose, DiagnoseError, Request, Verdict};
 use std::path::PathBuf;
 
@@ -77,17 +78,13 @@ fn cascaded_tanks_chosen_on_uest_alone_names_nothing_and_scores_yval_untouched_u
     assert!(json.contains("\"test\"") && json.contains("untouched: never seen"));
 }
 
-/// Why the ladder stops at once on the Cascaded Tanks: the first round's candidates, which a
-/// report does not list when none passes (the report keeps accepted rungs only). Same fits and
-/// tests as the ladder's first round, on the same split (the last 30 % of uEst/yEst held out).
-#[test]
-fn cascaded_tanks_no_first_rung_candidate_meets_the_rule_on_the_last_30_percent_of_uest() {
-    use diagnosis::engine::{self, null_excluded, paired_z, EngineOptions, Problem};
-    use diagnosis::model::{Experiment, Rig};
+/// The tanks family on uEst/yEst with the last 30 % held out, as `diagnose` builds it.
+fn tanks_on_uest_last_30_percent_held_out() -> diagnosis::tanks::Tanks {
+    use diagnosis::model::Experiment;
     use diagnosis::recording::{parse_mapping, read_csv};
     use diagnosis::tanks::{Tanks, TanksNominal, PORTS};
-    let path = root().join("data/cascaded-tanks/dataBenchmark.csv");
-    let text = std::fs::read_to_string(&path).unwrap();
+    let text =
+        std::fs::read_to_string(root().join("data/cascaded-tanks/dataBenchmark.csv")).unwrap();
     let map = parse_mapping("u=uEst[V],y=yEst[V]").unwrap();
     let tab = read_csv(&text, "dataBenchmark.csv", &map, &[PORTS[0].1, PORTS[1].1]).unwrap();
     let n = tab.columns[0].len();
@@ -101,14 +98,20 @@ fn cascaded_tanks_no_first_rung_candidate_meets_the_rule_on_the_last_30_percent_
         y: vec![tab.columns[1].clone()],
         segment_starts: tab.segment_starts,
     };
-    let model: toml::Value = toml::from_str(
-        &std::fs::read_to_string(root().join("models/cascaded-tanks.toml")).unwrap(),
-    )
-    .unwrap();
-    let rig = Tanks::new(
-        TanksNominal::from_model(&model, "cascaded-tanks.toml").unwrap(),
-        vec![exp],
-    );
+    let model_text = std::fs::read_to_string(root().join("models/cascaded-tanks.toml")).unwrap();
+    let model: toml::Value = toml::from_str(&model_text).unwrap();
+    let nominal = TanksNominal::from_model(&model, "cascaded-tanks.toml").unwrap();
+    Tanks::new(nominal, vec![exp])
+}
+
+/// Why the ladder stops at once on the Cascaded Tanks: the first round's candidates, which a
+/// report does not list when none passes (the report keeps accepted rungs only). Same fits and
+/// tests as the ladder's first round, on the same split (the last 30 % of uEst/yEst held out).
+#[test]
+fn cascaded_tanks_no_first_rung_candidate_meets_the_rule_on_the_last_30_percent_of_uest() {
+    use diagnosis::engine::{self, null_excluded, paired_z, EngineOptions, Problem};
+    use diagnosis::model::Rig;
+    let rig = tanks_on_uest_last_30_percent_held_out();
     let p = Problem::new(&rig);
     let o = EngineOptions::default();
     let base = engine::recalibrate(&p, o.lm).unwrap();
@@ -142,6 +145,55 @@ fn rel(fitted: f64, published: f64) -> f64 {
     (fitted - published).abs() / published.abs()
 }
 
+/// The fitted value of parameter `name`.
+fn value(m: &FittedModel, name: &str) -> f64 {
+    m.params.iter().find(|p| p.name == name).unwrap().value
+}
+
+/// The symmetric EMPS model (after the offset rung) against the published IDIM-LS values
+/// (Janot, Gautier, Brunot 2019): 0.16 %, 0.78 %, 0.92 %, 3.8 %; bounds 2 %, offset 5 %.
+fn symmetric_within_published(sym: &FittedModel) {
+    for (n, published, bound) in [
+        ("mass_kg", 95.1089, 0.02),
+        ("fv_n_s_per_m", 203.5034, 0.02),
+        ("fc_n", 20.3935, 0.02),
+        ("offset_n", -3.1648, 0.05),
+    ] {
+        let d = rel(value(sym, n), published);
+        eprintln!(
+            "symmetric {n}: {:.4} vs {published}: {:.2} %",
+            value(sym, n),
+            100.0 * d
+        );
+        assert!(
+            d < bound,
+            "{n} = {} vs published {published}",
+            value(sym, n)
+        );
+    }
+}
+
+/// The final EMPS model (asymmetric, offset dropped) against the published asymmetric model:
+/// M 95.15 kg, Fv+ 166.7, Fc+ 20.14, Fv- 240.4, Fc- 20.63; every distance under 1.6 %, bound 2 %.
+fn asymmetric_within_published(fin: &FittedModel) {
+    let (fv, fc) = (value(fin, "fv_n_s_per_m"), value(fin, "fc_n"));
+    let asym = [
+        ("M", value(fin, "mass_kg"), 95.15),
+        ("Fv+", fv, 166.7),
+        ("Fc+", fc, 20.14),
+        ("Fv-", fv + value(fin, "dfv_negative_n_s_per_m"), 240.4),
+        ("Fc-", fc + value(fin, "dfc_negative_n"), 20.63),
+    ];
+    for (n, fitted, published) in asym {
+        let d = rel(fitted, published);
+        eprintln!(
+            "asymmetric {n}: {fitted:.4} vs {published}: {:.2} %",
+            100.0 * d
+        );
+        assert!(d < 0.02, "{n} = {fitted} vs published {published}");
+    }
+}
+
 #[test]
 fn emps_names_coulomb_viscous_offset_then_asymmetry_within_two_percent_and_scores_pulses_untouched()
 {
@@ -161,45 +213,8 @@ fn emps_names_coulomb_viscous_offset_then_asymmetry_within_two_percent_and_score
         Some(3),
         "asymmetric friction is the next rung: {names:?}"
     );
-    // the symmetric model (after the offset rung) against the published IDIM-LS values
-    // (Janot, Gautier, Brunot 2019): 0.16 %, 0.78 %, 0.93 %, 3.8 %
-    let sym = &r.ladder[c.unwrap().max(v.unwrap()).max(o.unwrap())].model;
-    let get = |m: &diagnosis::engine::FittedModel, n: &str| {
-        m.params.iter().find(|p| p.name == n).unwrap().value
-    };
-    for (n, published, bound) in [
-        ("mass_kg", 95.1089, 0.02),
-        ("fv_n_s_per_m", 203.5034, 0.02),
-        ("fc_n", 20.3935, 0.02),
-        ("offset_n", -3.1648, 0.05),
-    ] {
-        let d = rel(get(sym, n), published);
-        eprintln!(
-            "symmetric {n}: {:.4} vs {published}: {:.2} %",
-            get(sym, n),
-            100.0 * d
-        );
-        assert!(d < bound, "{n} = {} vs published {published}", get(sym, n));
-    }
-    // the final model (asymmetric, offset dropped) against the published asymmetric model:
-    // Fv+ 166.7, Fc+ 20.14, Fv- 240.4, Fc- 20.63 N, M 95.15 kg; every distance under 1.6 %
-    let fin = &r.ladder.last().unwrap().model;
-    let (fv, fc) = (get(fin, "fv_n_s_per_m"), get(fin, "fc_n"));
-    let asym = [
-        ("M", get(fin, "mass_kg"), 95.15),
-        ("Fv+", fv, 166.7),
-        ("Fc+", fc, 20.14),
-        ("Fv-", fv + get(fin, "dfv_negative_n_s_per_m"), 240.4),
-        ("Fc-", fc + get(fin, "dfc_negative_n"), 20.63),
-    ];
-    for (n, fitted, published) in asym {
-        let d = rel(fitted, published);
-        eprintln!(
-            "asymmetric {n}: {fitted:.4} vs {published}: {:.2} %",
-            100.0 * d
-        );
-        assert!(d < 0.02, "{n} = {fitted} vs published {published}");
-    }
+    symmetric_within_published(&r.ladder[c.unwrap().max(v.unwrap()).max(o.unwrap())].model);
+    asymmetric_within_published(&r.ladder.last().unwrap().model);
     // untouched: the pulses record's force residual, 2.22 N (baseline 38.7 N, force RMS 54 N);
     // bound 2.45 N (margin 10 %)
     let test = r.test.as_ref().expect("a test section");
