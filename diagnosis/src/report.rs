@@ -93,6 +93,8 @@ pub struct Report {
     pub improved_model_toml: String,
     /// Wall time of the diagnosis [s].
     pub wall_time_s: f64,
+    /// The untouched test experiment's scores, when the request names one.
+    pub test: Option<crate::untouched::TestReport>,
     /// Held-out residuals before/after per channel (for the plots), `(t_s, before, after)`.
     #[serde(skip)]
     pub plot: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)>,
@@ -350,6 +352,7 @@ pub fn build(
         ladder,
         verdict,
         wall_time_s: t0.elapsed().as_secs_f64(),
+        test: None,
         plot,
     })
 }
@@ -413,6 +416,9 @@ impl Report {
         }
         self.summary_fit(&mut s);
         self.summary_verdict(&mut s);
+        if let Some(t) = &self.test {
+            s.push_str(&t.summary_line(&self.channels));
+        }
         s
     }
 
