@@ -471,12 +471,13 @@ fn refit(
     Some((m, r.heldout_w2))
 }
 
+/// The rungs climbed, and the candidates of the round in which none passed (the one that
+/// stopped the ladder: `(effect, held-out weighted MSE, z)`, empty if the ladder stopped for
+/// another reason).
+pub type Climb = (Vec<Rung>, Vec<(String, f64, f64)>);
+
 /// Climb the ladder from the recalibrated baseline (selection rule: module docs).
-pub fn ladder(
-    p: &Problem,
-    baseline: &FittedModel,
-    o: EngineOptions,
-) -> Result<Vec<Rung>, SimError> {
+pub fn ladder(p: &Problem, baseline: &FittedModel, o: EngineOptions) -> Result<Climb, SimError> {
     let full = p.rig.base_params();
     // candidates and re-checks are fitted with the slow parameters held (module docs of
     // `Rig::slow_params`); each rung's winner is refitted with them free
@@ -573,7 +574,7 @@ pub fn ladder(
             }
         }
         if passing.is_empty() {
-            break;
+            return Ok((rungs, cands));
         }
         // rank by held-out significance per added parameter, z / sqrt(k) (parsimony: a
         // two-parameter effect must be sqrt(2) times as significant as a one-parameter one)
@@ -638,7 +639,7 @@ pub fn ladder(
             dropped,
         });
     }
-    Ok(rungs)
+    Ok((rungs, Vec::new()))
 }
 
 /// Map `f` over `items` on up to `threads` scoped threads, keeping order. Items are handed out

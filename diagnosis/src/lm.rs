@@ -28,7 +28,7 @@ impl Default for LmOptions {
     fn default() -> Self {
         Self {
             max_iterations: 30,
-            rel_tol: 1e-7,
+            rel_tol: 1e-6,
             max_evaluations: 400,
         }
     }

@@ -83,6 +83,10 @@ pub struct Report {
     pub localisation: Vec<ChannelLocalisation>,
     /// The ladder of accepted rungs.
     pub ladder: Vec<Rung>,
+    /// The candidates of the round in which none passed, the one that stopped the ladder:
+    /// (effect, held-out weighted MSE, z against the previous rung); the screen fits the most
+    /// promising few fully, the others are not listed.
+    pub last_round: Vec<(String, f64, f64)>,
     /// The verdict.
     pub verdict: Verdict,
     /// Held-out free-run RMS per channel, before (baseline) and after (last rung).
@@ -306,7 +310,7 @@ pub fn build(
     let baseline = p.fit(&[], &base, &first.theta, opts.lm)?;
     let base_res = p.residuals(&[], &baseline.theta)?;
     let localisation = localise_all(rig, &p, &base_res);
-    let ladder = engine::ladder(&p, &baseline, opts)?;
+    let (ladder, last_round) = engine::ladder(&p, &baseline, opts)?;
     let last = ladder
         .last()
         .map(|r| r.model.clone())
@@ -315,6 +319,14 @@ pub fn build(
         .channels()
         .iter()
         .map(|c| (c.name.clone(), c.unit.to_string()))
+        .collect();
+    // the verdicts' yardstick: the noise as the final model's residual shows it (what the
+    // ladder explained no longer inflates it), never above the recalibrated model's estimate
+    let after_noise = estimate_noise(rig, &p.residuals(&last.effects, &last.theta)?);
+    let noise: Vec<NoiseEstimate> = noise
+        .into_iter()
+        .zip(after_noise)
+        .map(|(b, a)| if a.sigma < b.sigma { a } else { b })
         .collect();
     let channel_fit_baseline = verdict::channel_fits(&channels, &baseline.heldout_rms, &noise);
     let channel_fit = verdict::channel_fits(&channels, &last.heldout_rms, &noise);
@@ -350,6 +362,7 @@ pub fn build(
         baseline,
         localisation,
         ladder,
+        last_round,
         verdict,
         wall_time_s: t0.elapsed().as_secs_f64(),
         test: None,
@@ -412,6 +425,12 @@ impl Report {
                     s,
                     "      - {d} dropped on re-check (z {z:.1} without it: explained by the later rungs)"
                 );
+            }
+        }
+        if !self.last_round.is_empty() {
+            let _ = writeln!(s, "    no further rung: the best candidates of the last round (held-out z against the rung below, 1.645 needed):");
+            for (c, _, z) in self.last_round.iter().take(4) {
+                let _ = writeln!(s, "      {c:<60} z {z:.2}");
             }
         }
         self.summary_fit(&mut s);

@@ -113,7 +113,7 @@ pub fn channel_fits(
                 rms: r,
                 noise_units: units,
                 // a channel with no finite RMS or noise is not "at the floor"
-                above_noise: !(units <= CONSISTENT_NOISE_UNITS),
+                above_noise: units.is_nan() || units > CONSISTENT_NOISE_UNITS,
             }
         })
         .collect()

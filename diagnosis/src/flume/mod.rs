@@ -55,8 +55,11 @@ pub struct Flume {
     substeps: usize,
     /// Free-run levels by the parameters they depend on (every parameter but the sensors'):
     /// a Jacobian column of a sensor parameter re-uses the hydraulics of the current point.
-    levels_cache: std::sync::Mutex<Vec<(Vec<u64>, usize, std::sync::Arc<Levels>)>>,
+    levels_cache: std::sync::Mutex<Vec<LevelsEntry>>,
 }
+
+/// A cached level run: (parameter key, experiment, levels).
+type LevelsEntry = (Vec<u64>, usize, std::sync::Arc<Levels>);
 
 /// Most cached level runs (a handful per thread).
 const LEVELS_CACHE: usize = 8;
