@@ -66,12 +66,25 @@ pub fn diagnose(a: &DiagnoseArgs) -> ExitCode {
     }
 }
 
+/// Which concealed suite `tidebench conceal` draws from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SuiteArg {
+    /// diagnosis::generator: the diagnosis's own flume equations (reduced drive, white noise).
+    Own,
+    /// bench_rig::conceal: independent hydraulics and hidden effects around the full-fidelity
+    /// drive, coloured noise, sampling jitter.
+    Independent,
+}
+
 #[derive(clap::Args, Clone, Debug)]
 pub struct ConcealArgs {
+    /// Which suite: `own` (the diagnosis's generator) or `independent` (bench_rig::conceal).
+    #[arg(long, value_enum, default_value = "own")]
+    pub suite: SuiteArg,
     /// Case name of the suite (`--list` shows them), e.g. `backlash`, `none`.
     #[arg(long, default_value = "backlash")]
     pub case: String,
-    /// Index among the cases of that name (the suite has three `none`).
+    /// Index among the cases of that name (the own suite has three `none`).
     #[arg(long, default_value_t = 0)]
     pub index: usize,
     /// Noise seed (default: the suite's seed for the case).
@@ -80,19 +93,56 @@ pub struct ConcealArgs {
     /// Length of the recording, s.
     #[arg(long, default_value_t = 1440.0)]
     pub duration_s: f64,
-    /// Plant model the recording is generated on.
-    #[arg(long, default_value = "models/padova-flume.toml")]
-    pub model: PathBuf,
+    /// Plant model the recording is generated on (default: models/padova-flume.toml; the
+    /// independent suite's default is the copy compiled into the binary).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Independent suite: the Saint-Venant model file of its `saint-venant` case (default: the
+    /// compiled-in models/padova-flume-sv.toml).
+    #[arg(long)]
+    pub sv_model: Option<PathBuf>,
     /// Output CSV (columns t_s,u_steps,probe_inlet_cm,weir_pot_mm,probe_sea_cm).
     #[arg(long, default_value = "concealed.csv")]
     pub out: PathBuf,
-    /// List the cases and exit.
+    /// List the cases of both suites and exit.
     #[arg(long)]
     pub list: bool,
 }
 
 /// The column mapping a `tidebench run` / `conceal` flume recording needs.
 pub const FLUME_COLUMNS: &str = "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],weir_pot=weir_pot_mm[mm],probe_sea=probe_sea_cm[cm]";
+
+fn list_suites(duration_s: f64) {
+    println!("suite own (diagnosis::generator; --index picks among equal names):");
+    for c in &diagnosis::generator::suite(duration_s) {
+        println!(
+            "  {:<22} seed {:<5} drift Cq {:+.0} %, Af {:+.0} %, Qin {:+.0} %",
+            c.name,
+            c.seed,
+            100.0 * c.drift[0],
+            100.0 * c.drift[1],
+            100.0 * c.drift[2]
+        );
+    }
+    println!("suite independent (bench_rig::conceal, --suite independent):");
+    for c in &bench_rig::conceal::suite::suite(duration_s) {
+        println!("  {}", bench_rig::conceal::cases::describe(c));
+    }
+}
+
+fn read_text(p: &std::path::Path) -> Result<String, ExitCode> {
+    std::fs::read_to_string(p).map_err(|e| {
+        eprintln!("error: {}: {e}", p.display());
+        ExitCode::from(2)
+    })
+}
+
+fn write_recording(out: &std::path::Path, csv: &str) -> Result<(), ExitCode> {
+    std::fs::write(out, csv).map_err(|e| {
+        eprintln!("error: {}: {e}", out.display());
+        ExitCode::from(3)
+    })
+}
 
 pub fn conceal(a: &ConcealArgs) -> ExitCode {
     if !(a.duration_s.is_finite() && a.duration_s > 0.0 && a.duration_s <= 86_400.0) {
@@ -102,20 +152,22 @@ pub fn conceal(a: &ConcealArgs) -> ExitCode {
         );
         return ExitCode::from(2);
     }
-    let suite = diagnosis::generator::suite(a.duration_s);
     if a.list {
-        for c in &suite {
-            println!(
-                "{:<20} seed {:<3} drift Cq {:+.0} %, Af {:+.0} %, Qin {:+.0} %",
-                c.name,
-                c.seed,
-                100.0 * c.drift[0],
-                100.0 * c.drift[1],
-                100.0 * c.drift[2]
-            );
-        }
+        list_suites(a.duration_s);
         return ExitCode::SUCCESS;
     }
+    let done = match a.suite {
+        SuiteArg::Own => conceal_own(a),
+        SuiteArg::Independent => conceal_independent(a),
+    };
+    match done {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(code) => code,
+    }
+}
+
+fn conceal_own(a: &ConcealArgs) -> Result<(), ExitCode> {
+    let suite = diagnosis::generator::suite(a.duration_s);
     let Some(mut case) = suite
         .iter()
         .filter(|c| c.name == a.case)
@@ -129,37 +181,90 @@ pub fn conceal(a: &ConcealArgs) -> ExitCode {
             a.index,
             names.join(", ")
         );
-        return ExitCode::from(2);
+        return Err(ExitCode::from(2));
     };
     if let Some(s) = a.seed {
         case.seed = s;
     }
-    let text = match std::fs::read_to_string(&a.model) {
-        Ok(t) => t,
-        Err(e) => {
-            eprintln!("error: {}: {e}", a.model.display());
-            return ExitCode::from(2);
-        }
-    };
-    let rec = match diagnosis::generator::generate(&text, &case) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    if let Err(e) = std::fs::write(&a.out, rec.to_csv()) {
-        eprintln!("error: {}: {e}", a.out.display());
-        return ExitCode::from(3);
-    }
+    let model = a
+        .model
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("models/padova-flume.toml"));
+    let text = read_text(&model)?;
+    let rec = diagnosis::generator::generate(&text, &case).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })?;
+    write_recording(&a.out, &rec.to_csv())?;
     println!(
         "wrote {} ({} rows, case `{}`, seed {}); diagnose it with:\n  tidebench diagnose --model {} --recording {} --columns '{FLUME_COLUMNS}'",
         a.out.display(),
         rec.t_s.len(),
         case.name,
         case.seed,
-        a.model.display(),
+        model.display(),
         a.out.display()
     );
-    ExitCode::SUCCESS
+    Ok(())
+}
+
+fn independent_bench(a: &ConcealArgs) -> Result<bench_rig::conceal::Bench, ExitCode> {
+    let fail = |e: bench_rig::conceal::ConcealError| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    };
+    let mut bench = match &a.sv_model {
+        None => bench_rig::conceal::Bench::embedded().map_err(fail)?,
+        Some(p) => {
+            let sc = bench_rig::scenario::embedded_default().map_err(|e| {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            })?;
+            let text = read_text(p)?;
+            bench_rig::conceal::Bench::new(sc, &text, &p.display().to_string()).map_err(fail)?
+        }
+    };
+    if let Some(p) = &a.model {
+        let text = read_text(p)?;
+        bench = bench
+            .with_model(&text, &p.display().to_string())
+            .map_err(fail)?;
+    }
+    Ok(bench)
+}
+
+fn conceal_independent(a: &ConcealArgs) -> Result<(), ExitCode> {
+    let mut case = bench_rig::conceal::suite::case_named(&a.case, a.duration_s).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })?;
+    if let Some(s) = a.seed {
+        case.seed = s;
+    }
+    let bench = independent_bench(a)?;
+    let started = std::time::Instant::now();
+    let rec = bench_rig::conceal::generate(&bench, &case).map_err(|e| {
+        eprintln!("error: {e}");
+        match e {
+            bench_rig::conceal::ConcealError::Unhealthy { .. } => ExitCode::from(3),
+            _ => ExitCode::from(2),
+        }
+    })?;
+    let wall_s = started.elapsed().as_secs_f64();
+    write_recording(&a.out, &rec.to_csv())?;
+    let model = a
+        .model
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("models/padova-flume.toml"));
+    println!(
+        "wrote {} ({} rows, independent case `{}`, seed {}; generated in {wall_s:.2} s wall, {:.0} x real time); diagnose it with:\n  tidebench diagnose --model {} --recording {} --columns '{FLUME_COLUMNS}'",
+        a.out.display(),
+        rec.t_s.len(),
+        case.name,
+        case.seed,
+        case.duration_s / wall_s.max(1e-9),
+        model.display(),
+        a.out.display()
+    );
+    Ok(())
 }

@@ -14,6 +14,8 @@
 //! - [`replay`]: re-run a controller on a recorded sensor stream, report the first divergence.
 //! - [`report`]: report.html, its figures and the MCAP recordings.
 //! - [`alpha_bound`]: the alpha stability bound against the plain i-PI on the flume (issue 7).
+//! - [`conceal`]: the independent concealed-effect suite for the flume diagnosis (own
+//!   hydraulics and hidden effects around the full-fidelity drive, closed loop with the PI).
 //! - [`faults`]: fault injection (link, sensor, actuator) as decorators of the transport seam,
 //!   the `[[fault]]` scenario tables, the invariants `check` gates and docs/faults.md's table.
 //!
@@ -21,6 +23,7 @@
 //! and no network; those belong to the binaries.
 
 pub mod alpha_bound;
+pub mod conceal;
 pub mod design;
 pub mod faults;
 pub mod identify;
