@@ -5,7 +5,7 @@
 //! `plant_emulator`'s full-fidelity drive, with AR(1) probe noise and sampling jitter; the
 //! diagnosis fits `diagnosis::flume` (RK4 at 50 ms, its own effect library) to them.
 
-use bench_rig::conceal::cases::{Case, Hidden, Role};
+use bench_rig::conceal::cases::{Case, Hidden, Ramp, Role};
 use bench_rig::conceal::footprint::{footprint_table, CHANNELS};
 use bench_rig::conceal::{generate, generate_traced, suite, Bench, Recording};
 use diagnosis::{diagnose, Report, Request};
@@ -164,6 +164,58 @@ fn every_drive_of_the_suite_follows_its_pulses_at_full_fidelity() {
         );
     }
     assert!(seen.len() >= 5, "{seen:?}");
+}
+
+/// The drive rotor's distance from its target [steps] after 144 s of PI-sized moves (a new
+/// target every 0.1 s, up to 2000 steps from the last) and 1 s of holding the last one, at
+/// full fidelity with the pulse generator of `ramp`.
+fn steps_lost_with(ramp: Ramp) -> f64 {
+    use plant_emulator::{Seconds, Steps};
+    let b = bench();
+    let mut c = case("null-1", 1.0);
+    c.drive.ramp = ramp;
+    c.drive.rate = 0.0;
+    let plant = bench_rig::conceal::model::drive_plant(
+        include_str!("../../models/padova-flume.toml"),
+        "models/padova-flume.toml",
+        b.constants(),
+        &c,
+    )
+    .unwrap();
+    let (mut st, hold) = plant.equilibrium(33.5, 1).unwrap();
+    let (mut x, mut target) = (12345u64, hold.0);
+    for _ in 0..1440 {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let r = (x >> 33) as f64 / (1u64 << 31) as f64 - 0.5;
+        let u = (target as f64 + 3000.0 * r).clamp(hold.0 as f64 - 2e4, hold.0 as f64 + 2e4);
+        target = u as i64;
+        for _ in 0..10 {
+            plant.step(&mut st, Steps(target), Seconds(0.01));
+        }
+    }
+    plant.step(&mut st, Steps(target), Seconds(1.0));
+    (st.crest_travel_mm() * plant.steps_per_mm() - target as f64).abs()
+}
+
+#[test]
+fn an_unlimited_acceleration_makes_the_full_fidelity_drive_lose_steps_and_the_suites_no_ramp_does_not(
+) {
+    let nominal_s2 = 200_000.0; // models/padova-flume.toml, acceleration_steps_per_s2
+    let lost: Vec<(String, f64)> = [
+        ("1e12 step/s^2", Ramp::Times(1e12 / nominal_s2)),
+        ("5e6 step/s^2", Ramp::Times(5e6 / nominal_s2)),
+        ("3e6 step/s^2", Ramp::Times(3e6 / nominal_s2)),
+        ("the suite's no ramp", Ramp::None),
+        ("the model file's", Ramp::Times(1.0)),
+    ]
+    .into_iter()
+    .map(|(n, r)| (n.to_string(), steps_lost_with(r)))
+    .collect();
+    eprintln!("rotor off target after 144 s: {lost:?}");
+    assert!(lost[0].1 > 1000.0, "{lost:?}");
+    assert!(lost[3].1 < 1.0 && lost[4].1 < 1.0, "{lost:?}");
 }
 
 #[test]

@@ -103,11 +103,13 @@ pub enum Ramp {
 }
 
 /// "No ramp": the pulse generator reaches its full rate in this time [s]. A truly unlimited
-/// acceleration makes the full-fidelity stepper lose synchronism (the rotor ends 24 000-26 000
-/// steps behind its pulses over 144 s of PI-like moves at 1e12 step/s^2, 320-830 at
-/// 5e6 step/s^2, none at 3e6; measured with plant_emulator at `Fidelity::Full`), which would be
-/// a missed-steps effect, not a drift. 8 ms at 20 000 step/s is 2.5e6 step/s^2, 12.5 times the
-/// model file's, 1/12 of a control period: no ramp as far as 10 Hz samples can tell.
+/// acceleration makes the full-fidelity stepper lose synchronism: after 144 s of PI-sized
+/// moves its rotor ends 19 328 steps off its target at 1e12 step/s^2, 64 at 5e6, 0.15 at 3e6,
+/// at this no ramp and at the model file's 2e5
+/// (`cargo test --release -p bench-rig --test concealed_independent an_unlimited -- --nocapture`).
+/// That would be a missed-steps effect, not a drift. 8 ms at 20 000 step/s is 2.5e6 step/s^2,
+/// 12.5 times the model file's, 1/12 of a control period: no ramp as far as 10 Hz samples can
+/// tell.
 pub const NO_RAMP_S: f64 = 0.008;
 
 /// The drive's pulse generator as it is on this flume (against the model file's).

@@ -109,14 +109,18 @@ pub fn markdown(rows: &[Footprint]) -> String {
     );
     for r in rows {
         let u = r.noise_units;
+        let most = if u.iter().all(|v| *v == 0.0) {
+            "-"
+        } else {
+            CHANNELS[r.most_affected()]
+        };
         s.push_str(&format!(
-            "| {} | {} | {:.2} | {:.2} | {:.2} | {} |\n",
+            "| {} | {} | {:.2} | {:.2} | {:.2} | {most} |\n",
             r.case,
             role_name(r.role),
             u[0],
             u[1],
             u[2],
-            CHANNELS[r.most_affected()]
         ));
     }
     s
