@@ -243,11 +243,13 @@ impl<'a> Problem<'a> {
         Vec<f64>,
         Vec<f64>,
         Vec<bool>,
+        Vec<f64>,
         impl Fn(&[f64], &mut Vec<f64>) -> Result<(), SimError> + Copy + 's,
     ) {
         let mut lo = Vec::new();
         let mut hi = Vec::new();
         let mut free = Vec::new();
+        let mut step = Vec::new();
         for p in base
             .iter()
             .chain(effects.iter().flat_map(|e| e.params.iter()))
@@ -255,6 +257,7 @@ impl<'a> Problem<'a> {
             lo.push(p.lo);
             hi.push(p.hi);
             free.push(p.free);
+            step.push(p.fd_step);
         }
         let res = move |th: &[f64], out: &mut Vec<f64>| -> Result<(), SimError> {
             let r = self.residuals(effects, th)?;
@@ -268,7 +271,7 @@ impl<'a> Problem<'a> {
             }
             Ok(())
         };
-        (lo, hi, free, res)
+        (lo, hi, free, step, res)
     }
 
     /// Quick fits (4 LM iterations) from `theta0` and from each of the last effect's extra
@@ -283,7 +286,7 @@ impl<'a> Problem<'a> {
         opts: LmOptions,
         hold_base: bool,
     ) -> Vec<lm::LmFit> {
-        let (lo, hi, mut free, res) = self.setup(effects, base);
+        let (lo, hi, mut free, step, res) = self.setup(effects, base);
         if hold_base {
             free[..base.len()].iter_mut().for_each(|f| *f = false);
         }
@@ -302,7 +305,7 @@ impl<'a> Problem<'a> {
         };
         let mut screened: Vec<lm::LmFit> = starts
             .iter()
-            .filter_map(|s| lm::fit(res, s, &lo, &hi, &free, quick).ok())
+            .filter_map(|s| lm::fit(res, s, bounds(&lo, &hi, &free, &step), quick).ok())
             .collect();
         screened.sort_by(|a, b| a.cost.total_cmp(&b.cost));
         screened
@@ -336,11 +339,11 @@ impl<'a> Problem<'a> {
         opts: LmOptions,
         starts: usize,
     ) -> Result<FittedModel, SimError> {
-        let (lo, hi, free, res) = self.setup(effects, base);
+        let (lo, hi, free, step, res) = self.setup(effects, base);
         let f = screened
             .iter()
             .take(starts)
-            .filter_map(|s| lm::fit(res, &s.theta, &lo, &hi, &free, opts).ok())
+            .filter_map(|s| lm::fit(res, &s.theta, bounds(&lo, &hi, &free, &step), opts).ok())
             .min_by(|a, b| a.cost.total_cmp(&b.cost))
             .ok_or(SimError::NonFinite {
                 quantity: "every start",
@@ -404,6 +407,20 @@ impl<'a> Problem<'a> {
             acc.iter().map(|a| f(a[0], a[1])).collect(),
             acc.iter().map(|a| f(a[2], a[3])).collect(),
         )
+    }
+}
+
+fn bounds<'a>(
+    lo: &'a [f64],
+    hi: &'a [f64],
+    free: &'a [bool],
+    fd_step: &'a [f64],
+) -> lm::Bounds<'a> {
+    lm::Bounds {
+        lo,
+        hi,
+        free,
+        fd_step,
     }
 }
 
@@ -510,7 +527,9 @@ pub fn ladder(p: &Problem, baseline: &FittedModel, o: EngineOptions) -> Result<C
         }
         // screen every candidate (one joint Gauss-Newton step from each start, `screen`),
         // then fit the most promising few fully
-        let params: Vec<Param> = base
+        // the screen's Jacobian includes the slow parameters (once per rung): a candidate that
+        // the recalibrated drive stood in for is seen with the drive free to give it back
+        let params: Vec<Param> = full
             .iter()
             .cloned()
             .chain(
@@ -531,8 +550,19 @@ pub fn ladder(p: &Problem, baseline: &FittedModel, o: EngineOptions) -> Result<C
             quantity: "current model's Jacobian",
             sample: 0,
         })?;
+        let reset: Vec<(usize, f64)> = p
+            .rig
+            .slow_params()
+            .iter()
+            .map(|&i| (i, full[i].value))
+            .collect();
         let screened: Vec<Option<crate::screen::Screened>> = par_map(&todo, o.threads, |eff| {
-            crate::screen::screen(p, &current.effects, &current.theta, &jb, eff)
+            let r: &[(usize, f64)] = if eff.port_class == "input" {
+                &reset
+            } else {
+                &[]
+            };
+            crate::screen::screen(p, &current.effects, &current.theta, &jb, eff, r)
         });
         let mut order: Vec<usize> = (0..todo.len()).filter(|&i| screened[i].is_some()).collect();
         let cost = |i: usize| {
@@ -547,7 +577,14 @@ pub fn ladder(p: &Problem, baseline: &FittedModel, o: EngineOptions) -> Result<C
             let mut effs = current.effects.clone();
             effs.push(todo[i].clone());
             let start = screened[i].as_ref()?.theta.clone();
-            let m = p.fit_from(&effs, &base, &start, o.lm).ok()?;
+            // an effect on the input side acts through the drive: fitted with the drive's slow
+            // parameters free, so the two cannot stand in for each other unseen
+            let b = if todo[i].port_class == "input" {
+                &full
+            } else {
+                &base
+            };
+            let m = p.fit_from(&effs, b, &start, o.lm).ok()?;
             let r = p.residuals(&effs, &m.theta).ok()?;
             Some((m, r.heldout_w2))
         });

@@ -52,14 +52,25 @@ pub struct LmFit {
     pub evaluations: usize,
 }
 
-/// Minimise `sum r(theta)^2` over `lo <= theta <= hi`. `free[i] = false` keeps `theta[i]` fixed.
-/// `residual` fills its output vector (same length every call).
+/// The parameter box and what the fit may do with each parameter.
+#[derive(Clone, Copy, Debug)]
+pub struct Bounds<'a> {
+    /// Lower bounds.
+    pub lo: &'a [f64],
+    /// Upper bounds.
+    pub hi: &'a [f64],
+    /// `free[i] = false` keeps `theta[i]` fixed.
+    pub free: &'a [bool],
+    /// Forward-difference step of each Jacobian column, relative to the box width.
+    pub fd_step: &'a [f64],
+}
+
+/// Minimise `sum r(theta)^2` over the box `b`. `residual` fills its output vector (same length
+/// every call).
 pub fn fit<F>(
     residual: F,
     theta0: &[f64],
-    lo: &[f64],
-    hi: &[f64],
-    free: &[bool],
+    b: Bounds<'_>,
     opts: LmOptions,
 ) -> Result<LmFit, SimError>
 where
@@ -70,6 +81,7 @@ where
         evals.set(evals.get() + 1);
         residual(th, out)
     };
+    let Bounds { lo, hi, free, .. } = b;
     let idx: Vec<usize> = (0..theta0.len()).filter(|&i| free[i]).collect();
     let k = idx.len();
     let mut theta: Vec<f64> = theta0
@@ -89,7 +101,7 @@ where
         if k == 0 || evals.get() + k > opts.max_evaluations {
             break;
         }
-        jacobian(&residual, &theta, &r, &idx, lo, hi, &mut jac, &mut rt)?;
+        jacobian(&residual, &theta, &r, &idx, b, &mut jac, &mut rt)?;
         let jtj = jac.transpose() * &jac;
         let jtr = jac.transpose() * DVector::from_column_slice(&r);
         let mut improved = false;
@@ -129,7 +141,7 @@ where
         }
     }
     let (std_err, corr) = if k > 0 && n > k {
-        jacobian(&residual, &theta, &r, &idx, lo, hi, &mut jac, &mut rt)?;
+        jacobian(&residual, &theta, &r, &idx, b, &mut jac, &mut rt)?;
         covariance(&jac, &theta, &idx, lo, hi, cost / (n - k) as f64)
     } else {
         let nt = theta.len();
@@ -197,18 +209,25 @@ fn jacobian<F>(
     theta: &[f64],
     r: &[f64],
     idx: &[usize],
-    lo: &[f64],
-    hi: &[f64],
+    b: Bounds<'_>,
     jac: &mut DMatrix<f64>,
     rt: &mut Vec<f64>,
 ) -> Result<(), SimError>
 where
     F: Fn(&[f64], &mut Vec<f64>) -> Result<(), SimError>,
 {
+    let Bounds {
+        lo, hi, fd_step, ..
+    } = b;
     let mut t = theta.to_vec();
     for (d, &i) in idx.iter().enumerate() {
         let w = (hi[i] - lo[i]).abs().max(1e-12);
-        let mut h = 1e-6 * w.max(theta[i].abs());
+        let rel = fd_step.get(i).copied().unwrap_or(1e-6);
+        let mut h = if rel > 1e-6 {
+            rel * w
+        } else {
+            rel * w.max(theta[i].abs())
+        };
         if theta[i] + h > hi[i] {
             h = -h;
         }
@@ -239,15 +258,13 @@ mod tests {
             );
             Ok(())
         };
-        let f = fit(
-            res,
-            &[1.0, 0.1, 0.0],
-            &[0.0, 0.0, -1.0],
-            &[5.0, 5.0, 1.0],
-            &[true; 3],
-            LmOptions::default(),
-        )
-        .unwrap();
+        let b = Bounds {
+            lo: &[0.0, 0.0, -1.0],
+            hi: &[5.0, 5.0, 1.0],
+            free: &[true; 3],
+            fd_step: &[1e-6; 3],
+        };
+        let f = fit(res, &[1.0, 0.1, 0.0], b, LmOptions::default()).unwrap();
         assert!((f.theta[0] - 2.0).abs() < 1e-5, "{:?}", f.theta);
         assert!((f.theta[1] - 0.7).abs() < 1e-5);
         assert!((f.theta[2] - 0.3).abs() < 1e-5);
@@ -261,7 +278,13 @@ mod tests {
             out.push(0.0);
             Ok(())
         };
-        let f = fit(res, &[0.0], &[-1.0], &[1.0], &[true], LmOptions::default()).unwrap();
+        let b = Bounds {
+            lo: &[-1.0],
+            hi: &[1.0],
+            free: &[true],
+            fd_step: &[1e-6],
+        };
+        let f = fit(res, &[0.0], b, LmOptions::default()).unwrap();
         assert!((f.theta[0] - 1.0).abs() < 1e-12);
     }
 }

@@ -22,6 +22,10 @@ pub struct Param {
     pub hi: f64,
     /// Whether the fit may move it.
     pub free: bool,
+    /// Forward-difference step of its Jacobian column, relative to the box width (1e-6; larger
+    /// for a parameter whose effect is quantised, like a pulse generator's integer steps).
+    #[serde(skip)]
+    pub fd_step: f64,
 }
 
 impl Param {
@@ -34,7 +38,13 @@ impl Param {
             lo,
             hi,
             free: true,
+            fd_step: 1e-6,
         }
+    }
+    /// The same parameter with a relative finite-difference step `rel` (of its box width).
+    pub fn with_fd_step(mut self, rel: f64) -> Self {
+        self.fd_step = rel;
+        self
     }
     /// A fixed parameter.
     pub fn fixed(name: &str, unit: &'static str, value: f64) -> Self {
@@ -45,6 +55,7 @@ impl Param {
             lo: value,
             hi: value,
             free: false,
+            fd_step: 1e-6,
         }
     }
 }

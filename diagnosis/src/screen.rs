@@ -42,7 +42,11 @@ fn column(
     i: usize,
 ) -> Option<Vec<f64>> {
     let w = (q.hi - q.lo).abs().max(1e-12);
-    let mut h = 1e-6 * w.max(th[i].abs());
+    let mut h = if q.fd_step > 1e-6 {
+        q.fd_step * w
+    } else {
+        q.fd_step * w.max(th[i].abs())
+    };
     if th[i] + h > q.hi {
         h = -h;
     }
@@ -74,20 +78,34 @@ pub fn current_jacobian(
 }
 
 /// Screen `effect` on top of the current structure `effects` at `theta` with the current
-/// Jacobian `jb`: the best of its starts (the null value and its extra starting points).
+/// Jacobian `jb`: the best of its starts (the null value and its extra starting points), each
+/// tried from `theta` and, when `reset` is not empty, also from `theta` with the parameters
+/// `reset` names set back to the given values (the model file's drive for an input-side effect:
+/// a recalibrated drive may already have bent towards it).
 pub fn screen(
     p: &Problem,
     effects: &[Effect],
     theta: &[f64],
     jb: &DMatrix<f64>,
     effect: &Effect,
+    reset: &[(usize, f64)],
 ) -> Option<Screened> {
     let mut effs = effects.to_vec();
     effs.push(effect.clone());
     let null: Vec<f64> = effect.params.iter().map(|q| q.value).collect();
+    let mut reset_theta = theta.to_vec();
+    for &(i, v) in reset {
+        reset_theta[i] = v;
+    }
+    let bases: Vec<&[f64]> = if reset.is_empty() {
+        vec![theta]
+    } else {
+        vec![theta, &reset_theta]
+    };
     let mut best: Option<Screened> = None;
-    for s in std::iter::once(&null).chain(effect.starts.iter()) {
-        let mut th = theta.to_vec();
+    let starts = std::iter::once(&null).chain(effect.starts.iter());
+    for (b, s) in starts.flat_map(|s| bases.iter().map(move |b| (*b, s))) {
+        let mut th = b.to_vec();
         th.extend(s.iter().copied());
         let Some(r) = train(p, &effs, &th) else {
             continue;

@@ -8,6 +8,12 @@ use plant_emulator::UncertainField;
 use crate::error::DiagnoseError;
 use crate::model::Param;
 
+/// Finite-difference step of the drive's rate and ramp time, relative to their bounds' width:
+/// the pulse generator counts whole steps, so a change of 1e-6 of the box (0.008 steps/s of
+/// rate) moves no pulse and the Jacobian column would be zero; 1 % of the box (80 steps/s, 4 ms
+/// of ramp) moves the crest by several steps per move.
+const DRIVE_FD_STEP: f64 = 1e-2;
+
 /// The quantity a recalibrated field sets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CalKind {
@@ -156,6 +162,9 @@ pub fn from_marks(
                 r / m.high,
                 r / m.low,
             )
+            .with_fd_step(DRIVE_FD_STEP)
+        } else if kind == CalKind::MaxRate {
+            Param::free(&m.path, unit_of(kind), m.value, m.low, m.high).with_fd_step(DRIVE_FD_STEP)
         } else {
             Param::free(&m.path, unit_of(kind), m.value, m.low, m.high)
         };

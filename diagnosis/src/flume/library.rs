@@ -55,7 +55,7 @@ fn drive_effects(cx: &LibraryContext) -> Vec<Effect> {
             "input",
             vec![p("delay_s", "s", 0.0, 0.0, 3.0)],
         )
-        .with_starts(vec![vec![0.3], vec![1.0]]),
+        .with_starts(vec![vec![0.1], vec![0.3], vec![1.0]]),
         Effect::new(
             EffectKind::DeadZone,
             "drive (screw to weir, from rest)",
