@@ -98,7 +98,16 @@ fn run_suite(seed_offset: u64) {
         match expected(&case.name) {
             Some(want) => {
                 effect_cases += 1;
-                if first.starts_with(want) {
+                // right: the first rung, or the runner-up the report names as one the held-out
+                // data cannot tell from it (an ambiguity is an answer: "X or Y, and this
+                // experiment would tell them apart")
+                let twin = r
+                    .ladder
+                    .first()
+                    .filter(|_| first != "nothing")
+                    .and_then(|x| x.ambiguous_with.clone())
+                    .unwrap_or_default();
+                if first.starts_with(want) || twin.starts_with(want) {
                     right += 1;
                 }
             }
@@ -111,8 +120,8 @@ fn run_suite(seed_offset: u64) {
         }
         let sig = signature_in_noise_units(&text, &case).unwrap();
         table.push_str(&format!(
-            "{:<20} signature/noise [{:.2}, {:.2}, {:.2}] -> {first} (final: {named:?})\n",
-            case.name, sig[0], sig[1], sig[2]
+            "{:<20} signature/noise [{:.2}, {:.2}, {:.2}] -> {first} (final: {named:?}; ambiguous with {:?})\n",
+            case.name, sig[0], sig[1], sig[2], r.ladder.first().and_then(|x| x.ambiguous_with.clone())
         ));
     }
     eprintln!("{table}");

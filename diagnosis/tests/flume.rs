@@ -63,16 +63,26 @@ fn flume_agrees_with_plant_emulator() {
         max_dev < 1e-3,
         "max |lagoon level difference| = {max_dev} cm"
     );
-    // the drive replay is plant-emulator's own reduced pulse generator: the crest agrees exactly
-    // once the plant's drive, which starts at the equilibrium's hold, has reached the first
-    // command (the replay starts at rest on it)
+    // the drive replay is plant-emulator's own reduced pulse generator, ticking at 5 ms instead
+    // of the model file's 1 ms: the crest agrees to a small fraction of the potentiometer's
+    // 0.01 mm noise once the plant's drive, which starts at the equilibrium's hold, has reached
+    // the first command (the replay starts at rest on it)
     let crest_dev = out[0][1][10..]
         .iter()
         .zip(&crest[10..])
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     eprintln!("max |crest difference| = {crest_dev:e} mm");
-    assert!(crest_dev < 1e-9, "max |crest difference| = {crest_dev} mm");
+    let crest_rms = (out[0][1][10..]
+        .iter()
+        .zip(&crest[10..])
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        / (n - 10) as f64)
+        .sqrt();
+    eprintln!("RMS crest difference = {crest_rms:e} mm");
+    assert!(crest_dev < 3e-3, "max |crest difference| = {crest_dev} mm");
+    assert!(crest_rms < 1e-3, "RMS crest difference = {crest_rms} mm");
     let swing = y_lagoon.iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b))
         - y_lagoon.iter().fold(f64::INFINITY, |a, &b| a.min(b));
     assert!(

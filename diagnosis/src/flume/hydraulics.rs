@@ -2,13 +2,13 @@
 //! al. (2019) eqs (2)-(5), reimplemented for fitting speed (one RK4 step per half sample instead
 //! of plant-emulator's network at 10 ms; `tests/flume.rs` pins the two together).
 //!
-//! Equations (SI): `Ac dhc/dt = Qin - Qf - Qw - Qs,c - Ql,c`, `At dhm/dt = Qf - Ql,m - Qs,m`,
+//! Equations (SI): `Ac dhc/dt = Qin - Qf - Qw - Qs,c`, `At dhm/dt = Qf - Ql,m - Qs,m`,
 //! `Qf = Af sqrt(2 g |hc - hm|) sign(hc - hm)` (laminar below `laminar_head_m`, as the
 //! emulator), `Qw = Cq B sqrt(2 g) (hc - hp)^1.5`, `hp = crest_at_zero + travel`. Effects: pump
 //! curve `Qin = Q0 (1 - beta (hc - 0.335 m))`; head-dependent `Cq (1 + gamma (H - 0.035 m) /
 //! 0.035 m)`; spill of either volume over a margin `Qs = 0.42 w sqrt(2 g) (h - hs)^1.5` above
-//! `hs` (Poleni, a broad sharp margin); leakage of either volume `Ql = k h` (laminar seepage
-//! through the floor or a seal, Darcy); inlet water inertia `tau dQf/dt = Qf,static - Qf`.
+//! `hs` (Poleni, a broad sharp margin); leakage of the lagoon `Ql = k h` (laminar seepage
+//! through the floor or a seal, Darcy; a sea-basin leak is the pump curve's term); inlet water inertia `tau dQf/dt = Qf,static - Qf`.
 //! Valid while the crest is below the sea level's range and levels stay inside the basins.
 
 use plant_emulator::hydraulics::{orifice_flow_m3_s, weir_flow_m3_s, G_M_S2};
@@ -83,8 +83,6 @@ pub struct FlumeEffects {
     pub lagoon_spill: Spill,
     /// Lagoon leakage coefficient [m^2/s].
     pub leak_m2_per_s: f64,
-    /// Sea-basin leakage coefficient [m^2/s].
-    pub sea_leak_m2_per_s: f64,
     /// Pump curve slope [1/m].
     pub pump_beta_per_m: f64,
     /// Relative discharge-coefficient slope with head [-].
@@ -196,14 +194,13 @@ fn deriv(c: &FlumeConsts, e: &FlumeEffects, s: &FlumeState, crest_m: f64) -> [f6
     .flow_m3_s(s.sea_m);
     let qs_m = e.lagoon_spill.flow_m3_s(s.lagoon_m);
     let ql = e.leak_m2_per_s * s.lagoon_m.max(0.0);
-    let ql_c = e.sea_leak_m2_per_s * s.sea_m.max(0.0);
     let dq = if e.inlet_tau_s > 0.0 {
         (qf_static - s.inlet_m3_s) / e.inlet_tau_s
     } else {
         0.0
     };
     [
-        (qin - qf - qw - qs - ql_c) / c.sea_area_m2,
+        (qin - qf - qw - qs) / c.sea_area_m2,
         (qf - ql - qs_m) / c.lagoon_area_m2,
         dq,
     ]

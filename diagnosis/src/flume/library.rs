@@ -4,7 +4,9 @@
 //! recording does not map are not offered. An offset at a sensor whose offset the model file
 //! marks uncertain is the calibrated field itself; it is offered only when the recalibration
 //! put that field on a bound, as the offset beyond the bound (one-sided), so an effect and a
-//! calibrated field never stand in for each other silently.
+//! calibrated field never stand in for each other silently. A leak from the sea basin, `k hc`,
+//! is the pump curve's term `-Q0 beta hc` once the pump flow is recalibrated: one effect, whose
+//! place names both.
 
 use crate::effects::{Effect, EffectKind};
 use crate::model::Param;
@@ -229,15 +231,8 @@ fn state_effects(cx: &LibraryContext) -> Vec<Effect> {
         )
         .at_site("lagoon"),
         Effect::new(
-            EffectKind::Leakage,
-            "sea basin (Vc1) to the reservoir",
-            "state",
-            vec![p("sea_leak_1e4_m2_per_s", "1e-4 m^2/s", 0.0, 0.0, 200.0)],
-        )
-        .at_site("sea"),
-        Effect::new(
             EffectKind::PumpCurve,
-            "pump (flow falling with sea level)",
+            "pump (flow falling with sea level), or a leak from the sea basin: the same term",
             "state",
             vec![p("pump_beta_per_m", "1/m", 0.0, -10.0, 10.0)],
         ),

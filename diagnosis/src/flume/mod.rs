@@ -225,7 +225,6 @@ fn apply(eff: &Effect, th: &[f64], e: &mut FlumeEffects) {
             }
         }
         (EffectKind::Overflow, _) => e.spill = (th[0], th[1]),
-        (EffectKind::Leakage, "sea") => e.sea_leak_m2_per_s = th[0] * 1e-4,
         (EffectKind::Leakage, _) => e.leak_m2_per_s = th[0] * 1e-4,
         (EffectKind::PumpCurve, _) => e.pump_beta_per_m = th[0],
         (EffectKind::HeadDependentCd, _) => e.cd_gamma = th[0],
