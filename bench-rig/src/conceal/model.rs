@@ -217,6 +217,9 @@ pub fn with_pulse_generator(text: &str, origin: &str, case: &Case) -> Result<Str
     pg.insert("max_rate_steps_per_s".into(), rate.into());
     pg.insert("acceleration_steps_per_s2".into(), acc.into());
     pg.insert("tick_s".into(), case.drive.tick_s.into());
+    // this flume's drive is not the model file's: the file's `[uncertain]` bounds say what the
+    // diagnosis may recalibrate, not what a flume may be (a case may lie outside them)
+    v.remove("uncertain");
     toml::to_string(&v).map_err(|e| bad(origin, "(rewritten file)", &e.to_string()))
 }
 
