@@ -72,6 +72,18 @@ fn run_with(tag: &str, csv: &str, columns: &str, model: PathBuf) -> Report {
     r
 }
 
+/// Diagnose a short null recording against the model file `text` (written to a scratch
+/// file), expecting an error: the file's path and the error.
+fn diagnose_on_model(tag: &str, text: &str) -> (PathBuf, DiagnoseError) {
+    let model = std::env::temp_dir().join(format!("diag-{tag}-{}.toml", std::process::id()));
+    std::fs::write(&model, text).unwrap();
+    let csv = std::env::temp_dir().join(format!("diag-{tag}-{}.csv", std::process::id()));
+    let rec = generate(&model_text(), &case("none", 60.0)).unwrap();
+    std::fs::write(&csv, rec.to_csv()).unwrap();
+    let e = diagnose(&Request::new(model.clone(), csv, ALL)).unwrap_err();
+    (model, e)
+}
+
 fn model_text() -> String {
     std::fs::read_to_string(root().join("models/padova-flume.toml")).unwrap()
 }
@@ -250,17 +262,7 @@ fn a_mark_the_diagnosis_cannot_recalibrate_names_the_file_line_and_field() {
         .position(|l| l.contains("max_level_m\" ="))
         .unwrap()
         + 1;
-    let model = std::env::temp_dir().join(format!("diag-bad-mark-{}.toml", std::process::id()));
-    std::fs::write(&model, &text).unwrap();
-    let csv = std::env::temp_dir().join(format!("diag-bad-mark-{}.csv", std::process::id()));
-    std::fs::write(
-        &csv,
-        generate(&model_text(), &case("none", 60.0))
-            .unwrap()
-            .to_csv(),
-    )
-    .unwrap();
-    let e = diagnose(&Request::new(model.clone(), csv, ALL)).unwrap_err();
+    let (model, e) = diagnose_on_model("bad-mark", &text);
     let shown = e.to_string();
     assert!(matches!(e, DiagnoseError::Model { .. }), "{shown}");
     assert!(
@@ -276,17 +278,7 @@ fn a_mark_the_diagnosis_cannot_recalibrate_names_the_file_line_and_field() {
 #[test]
 fn a_mapped_channel_the_model_has_no_sensor_for_is_named() {
     let text = model_text().replace("probe_sea", "probe_far");
-    let model = std::env::temp_dir().join(format!("diag-no-sensor-{}.toml", std::process::id()));
-    std::fs::write(&model, &text).unwrap();
-    let csv = std::env::temp_dir().join(format!("diag-no-sensor-{}.csv", std::process::id()));
-    std::fs::write(
-        &csv,
-        generate(&model_text(), &case("none", 60.0))
-            .unwrap()
-            .to_csv(),
-    )
-    .unwrap();
-    let e = diagnose(&Request::new(model, csv, ALL)).unwrap_err();
+    let (_, e) = diagnose_on_model("no-sensor", &text);
     let shown = e.to_string();
     assert!(matches!(e, DiagnoseError::Columns(_)), "{shown}");
     assert!(
