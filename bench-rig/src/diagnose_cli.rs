@@ -87,7 +87,7 @@ pub fn verdict_exit_code(kind: &str) -> u8 {
 /// Which concealed suite `tidebench conceal` draws from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum SuiteArg {
-    /// diagnosis::generator: the diagnosis's own flume equations (reduced drive, white noise).
+    /// bench_rig::conceal::own: the diagnosis's own flume equations (reduced drive, white noise).
     Own,
     /// bench_rig::conceal: independent hydraulics and hidden effects around the full-fidelity
     /// drive, coloured noise, sampling jitter.
@@ -131,8 +131,8 @@ pub struct ConcealArgs {
 pub const FLUME_COLUMNS: &str = "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],weir_pot=weir_pot_mm[mm],probe_sea=probe_sea_cm[cm]";
 
 fn list_suites(duration_s: f64) {
-    println!("suite own (diagnosis::generator; --index picks among equal names):");
-    for c in &diagnosis::generator::suite(duration_s) {
+    println!("suite own (bench_rig::conceal::own; --index picks among equal names):");
+    for c in &bench_rig::conceal::own::suite(duration_s) {
         println!(
             "  {:<22} seed {:<5} drift Cq {:+.0} %, Af {:+.0} %, Qin {:+.0} %",
             c.name,
@@ -185,7 +185,7 @@ pub fn conceal(a: &ConcealArgs) -> ExitCode {
 }
 
 fn conceal_own(a: &ConcealArgs) -> Result<(), ExitCode> {
-    let suite = diagnosis::generator::suite(a.duration_s);
+    let suite = bench_rig::conceal::own::suite(a.duration_s);
     let Some(mut case) = suite
         .iter()
         .filter(|c| c.name == a.case)
@@ -209,7 +209,7 @@ fn conceal_own(a: &ConcealArgs) -> Result<(), ExitCode> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("models/padova-flume.toml"));
     let text = read_text(&model)?;
-    let rec = diagnosis::generator::generate(&text, &case).map_err(|e| {
+    let rec = bench_rig::conceal::own::generate(&text, &case).map_err(|e| {
         eprintln!("error: {e}");
         ExitCode::from(2)
     })?;

@@ -15,7 +15,6 @@ pub mod emps;
 pub mod engine;
 pub mod error;
 pub mod flume;
-pub mod generator;
 pub mod improved;
 pub mod lm;
 pub mod localise;

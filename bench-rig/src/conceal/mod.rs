@@ -19,6 +19,10 @@
 //!   nominal time `t_k` and logged at `t_k`.
 //!
 //! Same case and seed: the same recording, byte for byte.
+//!
+//! [`own`] is the other suite: recordings made by the diagnosis's own flume equations with a
+//! PI in the loop (consistency, not correctness; it lives here because the diagnosis knows no
+//! controller).
 
 pub mod cases;
 pub mod drivetrain;
@@ -26,6 +30,7 @@ pub mod footprint;
 pub mod hydraulics;
 pub mod model;
 pub mod noise;
+pub mod own;
 pub mod seiche;
 pub mod sensors;
 pub mod suite;

@@ -2,7 +2,7 @@
 //! scored once as the untouched test) and, with `DIAG_BENCH_LONG=1`, a 2-hour flume recording
 //! at 10 Hz against the whole library (target < 60 s).
 use criterion::{criterion_group, criterion_main, Criterion};
-use diagnosis::generator::{generate, suite};
+use bench_rig::conceal::own::{generate, suite};
 use diagnosis::{diagnose, Request};
 use std::path::PathBuf;
 use std::time::Duration;

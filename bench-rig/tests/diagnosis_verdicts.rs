@@ -1,8 +1,8 @@
 //! The three verdicts, the sensor subsets and the calibration marks, on recordings of the
-//! diagnosis's own generator (`diagnosis::generator`: the same equations it fits, so these show
+//! diagnosis's own generator (`bench_rig::conceal::own`: the same equations it fits, so these show
 //! the machinery works; the independent suite in bench-rig/tests/concealed_independent.rs shows
 //! it on data the fitted equations did not make).
-use diagnosis::generator::{generate, suite, Case};
+use bench_rig::conceal::own::{generate, suite, Case};
 use diagnosis::{diagnose, DiagnoseError, Report, Request};
 use std::path::PathBuf;
 
@@ -34,7 +34,7 @@ fn run(tag: &str, csv: &str, columns: &str) -> Report {
     r
 }
 
-/// The nominal model with `[uncertain]` marking only what `diagnosis::generator` drifts (Cq, Af,
+/// The nominal model with `[uncertain]` marking only what `bench_rig::conceal::own` drifts (Cq, Af,
 /// Q0), written to a scratch file: that generator's drive and sensor offsets are exactly the
 /// model file's, so this is its true description (as in tests/concealed_suite.rs).
 fn own_marks_model(tag: &str) -> PathBuf {

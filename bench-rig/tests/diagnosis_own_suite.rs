@@ -1,7 +1,7 @@
 //! Acceptance: the concealed-effects suite. Each case hides one effect at about the noise level
 //! (or none) plus a few per cent of calibratable drift; the diagnosis must name the right effect
 //! in at least 10 of the effect cases and nothing on every case without one.
-use diagnosis::generator::{generate, signature_in_noise_units, suite};
+use bench_rig::conceal::own::{generate, signature_in_noise_units, suite};
 use diagnosis::{diagnose, Request};
 
 /// Which library effect name the diagnosis must give for each generator case name.

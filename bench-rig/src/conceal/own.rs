@@ -1,7 +1,7 @@
 //! Concealed-effect recordings of the flume: the PI of `scenarios/paper-sinusoid.toml`
 //! (kp = 150e3 step/cm, ti = 7 s, h = 0.1 s) tracks the paper's sinusoid (33.5 cm +- 0.75 cm,
 //! 480 s) in closed loop around `plant_emulator`'s drive (reduced fidelity, stepped at 10 ms) and
-//! the flume hydraulics of [`crate::flume`] at 10 ms RK4 steps, with calibratable drift of the
+//! the flume hydraulics of [`diagnosis::flume`] at 10 ms RK4 steps, with calibratable drift of the
 //! discharge coefficient, the exchange area and the pump flow, sensor noise and quantisation as
 //! in the model file (probe 0.01 cm, 0.05 mm; potentiometer 0.01 mm, 0.01 mm), and at most one
 //! hidden effect. Seeded: the same case gives the same recording.
@@ -13,8 +13,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use crate::error::DiagnoseError;
-use crate::flume::{self, FlumeConsts, FlumeEffects, FlumeState};
+use diagnosis::DiagnoseError;
+use diagnosis::flume::{self, FlumeConsts, FlumeEffects, FlumeState};
 
 /// One case of the suite.
 #[derive(Clone, Debug)]

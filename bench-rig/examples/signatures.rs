@@ -9,11 +9,11 @@ fn main() {
         }
     };
     let want: Vec<String> = std::env::args().skip(1).collect();
-    for case in diagnosis::generator::suite(1440.0) {
+    for case in bench_rig::conceal::own::suite(1440.0) {
         if !want.is_empty() && !want.contains(&case.name) {
             continue;
         }
-        match diagnosis::generator::signature_in_noise_units(&text, &case) {
+        match bench_rig::conceal::own::signature_in_noise_units(&text, &case) {
             Ok(s) => println!(
                 "{:<20} inlet {:>7.2}  weir_pot {:>7.2}  sea {:>7.2}",
                 case.name, s[0], s[1], s[2]
