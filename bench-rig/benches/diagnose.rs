@@ -1,8 +1,8 @@
 //! Speed of a whole diagnosis: Cascaded Tanks (target < 10 s; rungs chosen on uEst/yEst, yVal
 //! scored once as the untouched test) and, with `DIAG_BENCH_LONG=1`, a 2-hour flume recording
 //! at 10 Hz against the whole library (target < 60 s).
-use criterion::{criterion_group, criterion_main, Criterion};
 use bench_rig::conceal::own::{generate, suite};
+use criterion::{criterion_group, criterion_main, Criterion};
 use diagnosis::{diagnose, Request};
 use std::path::PathBuf;
 use std::time::Duration;

@@ -1,7 +1,7 @@
 //! The flume family: the fast reimplementation agrees with plant_emulator on the nominal model,
 //! and the generator is deterministic.
-use diagnosis::flume::{Flume, Present};
 use bench_rig::conceal::own::{generate, suite};
+use diagnosis::flume::{Flume, Present};
 use diagnosis::model::{Experiment, Rig};
 use plant_emulator::{parse_model, Seconds, Steps};
 

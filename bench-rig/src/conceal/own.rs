@@ -13,8 +13,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-use diagnosis::DiagnoseError;
 use diagnosis::flume::{self, FlumeConsts, FlumeEffects, FlumeState};
+use diagnosis::DiagnoseError;
 
 /// One case of the suite.
 #[derive(Clone, Debug)]
