@@ -1,7 +1,9 @@
 //! Builds the controllers and references a scenario names, as enums (static dispatch, no
 //! allocation on the update path).
 
-use crate::scenario::{ControllerSpec, DerivativeSpec, DiscretisationSpec, LawKind, ReferenceSpec};
+use crate::scenario::{
+    ControllerSpec, DerivativeSpec, DiscretisationSpec, LawKind, ReferenceSpec, Scenario,
+};
 use controller::delay_aware::DelayAwareIpi;
 use controller::derivative::{Algebraic, Discretisation, Estimator, Levant};
 use controller::model_free::{Kind, ModelFree, ModelFreeGains};
@@ -193,4 +195,13 @@ fn build_formula_reference(spec: &ReferenceSpec) -> Result<AnyReference, String>
             return Err("a gauge reference is built from its points".into())
         }
     })
+}
+
+/// The level a run of `sc` starts at: its `initial_level_cm`, or its reference at t = 0.
+pub fn initial_level_cm(sc: &Scenario) -> Result<f64, String> {
+    if let Some(l) = &sc.file.scenario.initial_level_cm {
+        return Ok(*l.get_ref());
+    }
+    let r = build_reference(&sc.file.reference)?;
+    Ok(r.sample(Seconds(0.0)).y_cm)
 }

@@ -567,7 +567,7 @@ fn main() -> ExitCode {
             });
             if let Some(path) = &faults_table {
                 let runs: Vec<&summary::Summary> = with_faults.iter().collect();
-                let md = bench_rig::faults::markdown(&runs, &path.display().to_string());
+                let md = bench_rig::faults_table::markdown(&runs, &path.display().to_string());
                 print!("{md}");
                 if let Err(e) = std::fs::write(path, &md) {
                     eprintln!("error: {}: {e}", path.display());

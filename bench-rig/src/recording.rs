@@ -25,7 +25,7 @@
 
 pub mod readback;
 
-use crate::run::Row;
+use crate::row::Row;
 use controller::{ControlOutput, RefSample};
 use plant_emulator::{Health, Plant};
 use std::fs::File;

@@ -6,14 +6,16 @@
 //! handed to the controller link, the answer recorded and applied for h. Nothing allocates inside
 //! the loop; the recording goes through a buffered writer.
 
-use crate::laws::{build_controller, build_reference, AnyReference};
+pub use crate::row::{Row, RowSink};
+
+use crate::laws::{build_controller, build_reference, initial_level_cm, AnyReference};
 use crate::recording::{Recorder, RecorderOptions};
 use crate::scenario::{ControllerSpec, Scenario};
 use crate::transport::{
     ControllerLink, InProcessController, InProcessPlant, PlantLink, SensorFrame,
 };
 use controller::reference::Reference;
-use controller::{ActuatorLimits, ControlOutput, RefSample};
+use controller::ActuatorLimits;
 use plant_emulator::{Health, Plant, PlantState};
 use reports::{MetricsAccumulator, TrackingMetrics};
 use serde::Serialize;
@@ -103,36 +105,6 @@ pub fn limits_for(sc: &Scenario, plant: &Plant) -> ActuatorLimits {
 /// Index of the truth channel that holds the noise-free controlled level, if the plant has one.
 pub fn true_level_index(plant: &Plant, sensor: &str) -> Option<usize> {
     plant.truth_index_of_sensor(sensor)
-}
-
-/// One control period as the loop produced it: what a [`RowSink`] receives.
-#[derive(Clone, Copy, Debug)]
-pub struct Row<'a> {
-    /// Period number, 0 first (the recording's `seq`).
-    pub k: u64,
-    pub t: Seconds,
-    pub reference: RefSample,
-    /// Measured controlled level.
-    pub y_cm: f64,
-    /// The command applied for this period.
-    pub out: ControlOutput,
-    pub sensors: &'a [f64],
-    pub truth: &'a [f64],
-    /// Plant health after the period.
-    pub health: Health,
-    pub at_end_stop: bool,
-    /// Bit i: fault i of the scenario's `[[fault]]` list had its window on this period
-    /// (0 without faults).
-    pub fault_active: u32,
-    /// Bit i: fault i acted on this period (a frame dropped, a reading changed, steps lost...).
-    pub fault_effect: u32,
-}
-
-/// Where the loop puts each period: the recorder and the metrics in process, a publisher in the
-/// plant-emulator binary (whose bench then feeds the same [`Scoring`]).
-pub trait RowSink {
-    type Error: std::fmt::Display;
-    fn row(&mut self, row: &Row<'_>) -> Result<(), Self::Error>;
 }
 
 /// The clock seam: lockstep never waits; a real-time pacer (in the binaries, which own the wall
@@ -418,9 +390,8 @@ pub fn prepare(sc: &Scenario, plant: &Plant) -> Result<Prepared, RunError> {
     let reference = build_reference(&sc.file.reference)
         .map_err(|e| RunError::Setup(format!("{}: {e}", sc.path.display())))?;
     let limits = limits_for(sc, plant);
-    let level0 = sc
-        .initial_level_cm()
-        .map_err(|e| RunError::Setup(format!("{}: {e}", sc.path.display())))?;
+    let level0 =
+        initial_level_cm(sc).map_err(|e| RunError::Setup(format!("{}: {e}", sc.path.display())))?;
     let (state, u0) = plant
         .equilibrium(level0, sc.file.scenario.seed)
         .map_err(|e| {

@@ -11,14 +11,7 @@ use serde::Serialize;
 use std::path::Path;
 use wire::Seconds;
 
-/// One threshold and how the run fared against it.
-#[derive(Clone, Debug, Serialize)]
-pub struct Verdict {
-    pub check: String,
-    pub limit: f64,
-    pub value: f64,
-    pub passed: bool,
-}
+pub use crate::verdict::Verdict;
 
 /// A controller's part of summary.json.
 #[derive(Clone, Debug, Serialize)]

@@ -188,7 +188,7 @@ impl PlantLink for InProcessPlant<'_> {
 /// | 126 | 8 S | sensors (f64) |
 /// | 126 + 8 S | 8 T | truth channels (f64) |
 pub mod record {
-    use crate::run::Row;
+    use crate::row::Row;
     use controller::{ControlOutput, RefSample};
     use plant_emulator::Health;
     use wire::{Seconds, Steps};

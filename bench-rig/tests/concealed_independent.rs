@@ -363,7 +363,7 @@ fn print_matrix(results: &[(Case, String, f64)]) {
         t.push_str(&format!(
             "| {} | {} | {} | {} | {} | {wall:.1} |\n",
             c.name,
-            bench_rig::conceal::footprint::role_name(c.role),
+            bench_rig::conceal::cases::role_name(c.role),
             expected(c),
             got,
             if is_right(c, got) { "yes" } else { "no" }

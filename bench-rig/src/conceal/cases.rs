@@ -239,7 +239,7 @@ pub fn describe(c: &Case) -> String {
     format!(
         "{:<22} {:<11} seed {:<5} drift Cq {:+.0} %, Af {:+.0} %, Q0 {:+.0} %; rate {:+.0} %, {ramp}, tick {} ms; AR(1) {}, jitter < {} ms; hidden {:?}",
         c.name,
-        super::footprint::role_name(c.role),
+        role_name(c.role),
         c.seed,
         100.0 * c.drift[0],
         100.0 * c.drift[1],
@@ -250,4 +250,14 @@ pub fn describe(c: &Case) -> String {
         1e3 * c.acquisition.jitter_max_s,
         c.hidden
     )
+}
+
+/// A role's name in tables.
+pub fn role_name(r: Role) -> &'static str {
+    match r {
+        Role::Effect => "effect",
+        Role::OtherPlace => "other place",
+        Role::Null => "null",
+        Role::Nuisance => "nuisance",
+    }
 }

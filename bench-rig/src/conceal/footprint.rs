@@ -6,7 +6,7 @@
 //! size. For the Saint-Venant nuisance "nothing hidden" is the two-volume plant; for the
 //! compliant coupling the rigid one.
 
-use super::cases::{Case, Hidden, Role};
+use super::cases::{role_name, Case, Hidden, Role};
 use super::{generate, Bench, ConcealError, Recording};
 
 /// The recorded channels the footprint is measured on, in column order.
@@ -124,14 +124,4 @@ pub fn markdown(rows: &[Footprint]) -> String {
         ));
     }
     s
-}
-
-/// A role's name in tables.
-pub fn role_name(r: Role) -> &'static str {
-    match r {
-        Role::Effect => "effect",
-        Role::OtherPlace => "other place",
-        Role::Null => "null",
-        Role::Nuisance => "nuisance",
-    }
 }

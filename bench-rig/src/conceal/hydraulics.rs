@@ -15,8 +15,7 @@
 
 use super::seiche::BasinMode;
 
-/// Standard gravity [m/s^2] (CGPM 1901).
-pub const G_M_S2: f64 = 9.80665;
+pub use plant_emulator::hydraulics::G_M_S2;
 
 /// The largest Heun step [s]; a hydraulic step of the closed loop is cut into equal steps no
 /// longer than this.

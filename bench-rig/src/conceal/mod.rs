@@ -387,7 +387,7 @@ fn controller(b: &Bench) -> Result<(AnyController, AnyReference), ConcealError> 
 
 /// The closed-loop recording of `case`, with the noise-free trace.
 pub fn generate_traced(b: &Bench, case: &Case) -> Result<(Recording, Trace), ConcealError> {
-    let level0 = b.scenario.initial_level_cm().map_err(ConcealError::Setup)?;
+    let level0 = crate::laws::initial_level_cm(&b.scenario).map_err(ConcealError::Setup)?;
     let (mut lp, hold) = build_loop(b, case, level0)?;
     let (mut ctrl, reference) = controller(b)?;
     let h = b.control_period_s();

@@ -14,7 +14,7 @@
 //! Source: Merian (1828); the modal projection is e.g. Rabinovich (2009), "Seiches and
 //! harbor oscillations", in Kim (ed.), Handbook of Coastal and Ocean Engineering, ch. 9.
 
-use super::hydraulics::G_M_S2;
+use plant_emulator::hydraulics::G_M_S2;
 
 /// One mode.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -29,7 +29,7 @@
 //! seeded from the scenario seed, drawn a fixed number of times per active period, so a run is
 //! reproducible and the same on every transport.
 
-use super::spec::{Direction, Fault, FaultKind, Target};
+use crate::scenario::fault_spec::{Direction, Fault, FaultKind, Target};
 use crate::transport::{CommandFrame, ControllerLink, LinkError, SensorFrame};
 use controller::{ControlOutput, RefSample};
 use rand::Rng;

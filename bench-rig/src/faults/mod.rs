@@ -1,11 +1,12 @@
 //! Fault injection, scripted in scenarios and timestamped in the recording.
 //!
-//! - [`spec`]: the `[[fault]]` and `[faults]` tables, their validation, the schedule in periods.
+//! - `crate::scenario::fault_spec`: the `[[fault]]` and `[faults]` tables, their validation, the
+//!   schedule in periods (part of the scenario format; re-exported here).
 //! - [`link`]: [`FaultyController`], link faults on either direction for any `ControllerLink`.
 //! - [`plant`]: [`FaultyPlant`], sensor and actuator faults for any `PlantLink`.
 //! - this module: what a run's rows say about its faults ([`FaultTally`], fed by the same
-//!   `Scoring` for every transport), the `[faults.must_hold]` verdicts, and the markdown table
-//!   of docs/faults.md (`tidebench check --faults-table`).
+//!   `Scoring` for every transport) and the `[faults.must_hold]` verdicts; the markdown table
+//!   of docs/faults.md (`tidebench check --faults-table`) is [`crate::faults_table`].
 //!
 //! The decorators sit between `run::run_loop` and the real links, so the loop, the controller
 //! and the transports do not change; a scenario without faults runs without them (its recording
@@ -13,14 +14,15 @@
 
 pub mod link;
 pub mod plant;
-pub mod spec;
 
+pub use crate::scenario::fault_spec::{
+    Direction, Fault, FaultKind, FaultSettings, FaultSpec, MustHold, Target,
+};
 pub use link::{FaultyController, LinkCounters};
 pub use plant::{fault_rng, ActuatorCounters, FaultyPlant};
-pub use spec::{Direction, Fault, FaultKind, FaultSettings, FaultSpec, MustHold, Target};
 
-use crate::scenario::{line_col, Scenario, ScenarioError};
-use crate::summary::Verdict;
+use crate::scenario::{fault_spec, line_col, Scenario, ScenarioError};
+use crate::verdict::Verdict;
 use plant_emulator::Plant;
 use serde::Serialize;
 
@@ -40,7 +42,7 @@ pub fn compile_all(sc: &Scenario, plant: &Plant) -> Result<Vec<Fault>, ScenarioE
         .map(|c| (c.name.clone(), c.unit))
         .collect();
     let shown = sc.path.display().to_string();
-    if sc.file.faults.len() > spec::MAX_FAULTS {
+    if sc.file.faults.len() > fault_spec::MAX_FAULTS {
         let (line, col) = line_col(&sc.text, sc.text.find("[[fault]]").unwrap_or(0));
         return Err(ScenarioError::Invalid {
             path: shown,
@@ -48,7 +50,7 @@ pub fn compile_all(sc: &Scenario, plant: &Plant) -> Result<Vec<Fault>, ScenarioE
             col,
             message: format!(
                 "expected at most {} [[fault]] tables, found {}",
-                spec::MAX_FAULTS,
+                fault_spec::MAX_FAULTS,
                 sc.file.faults.len()
             ),
         });
@@ -58,7 +60,7 @@ pub fn compile_all(sc: &Scenario, plant: &Plant) -> Result<Vec<Fault>, ScenarioE
         .iter()
         .enumerate()
         .map(|(i, f)| {
-            spec::compile(f, i, h, duration, &sensors).map_err(|e| {
+            fault_spec::compile(f, i, h, duration, &sensors).map_err(|e| {
                 let (line, col) = line_col(&sc.text, e.offset);
                 ScenarioError::Invalid {
                     path: shown.clone(),
@@ -197,7 +199,7 @@ impl FaultTally {
         }
     }
 
-    pub fn row(&mut self, row: &crate::run::Row<'_>) {
+    pub fn row(&mut self, row: &crate::row::Row<'_>) {
         for (i, f) in self.faults.iter().enumerate() {
             self.active[i] += (row.fault_active & f.bit() != 0) as u64;
             self.effect[i] += (row.fault_effect & f.bit() != 0) as u64;
@@ -294,71 +296,4 @@ pub fn verdicts(
         max("true_itse_cm2_s2", limit, itse_cm2_s2);
     }
     v
-}
-
-/// The markdown of docs/faults.md's tables for these runs: every fault tried (how often its
-/// window was on and how often it acted) and every invariant (limit, value, held).
-/// `table_path` names the file in the command line the text gives for itself.
-pub fn markdown(runs: &[&crate::summary::Summary], table_path: &str) -> String {
-    let names: Vec<&str> = runs.iter().map(|s| s.scenario_file.as_str()).collect();
-    let mut out = format!(
-        "# Faults tried and what held\n\n\
-         Written by `tidebench check {} --faults-table {table_path}` (do not edit by hand; \
-         the fault model and the scenario format are in scenarios/README.md and \
-         bench-rig/src/faults). \"periods on\": control periods of the scenario with the fault's \
-         window open (for a pump trip, also while the pump ramps back); \"periods acted\": periods in which it changed something (a frame \
-         dropped, delayed, duplicated, reordered, replayed or frozen; a reading changed; steps \
-         lost; the drive held at the stop; the pump below rated flow). Both come from the \
-         recording's `fault_active` and `fault_effect` columns.\n\n",
-        names.join(" ")
-    );
-    out.push_str(
-        "| scenario | controller | fault | window (s) | periods on | periods acted | acted / on |\n|---|---|---|---|---:|---:|---:|\n",
-    );
-    for s in runs {
-        for c in &s.controllers {
-            let Some(f) = &c.run.faults else { continue };
-            for x in &f.faults {
-                let share = if x.active_periods > 0 {
-                    format!("{:.3}", x.effect_periods as f64 / x.active_periods as f64)
-                } else {
-                    "-".into()
-                };
-                out.push_str(&format!(
-                    "| {} | {} | {} | {}–{} | {} | {} | {share} |\n",
-                    s.scenario,
-                    c.run.name,
-                    x.label,
-                    x.start_s,
-                    x.end_s,
-                    x.active_periods,
-                    x.effect_periods
-                ));
-            }
-        }
-    }
-    out.push_str("\n| scenario | controller | what must hold | limit | value | held |\n|---|---|---|---:|---:|---|\n");
-    for s in runs {
-        for c in &s.controllers {
-            if c.run.faults.is_none() {
-                continue;
-            }
-            for v in &c.verdicts {
-                out.push_str(&format!(
-                    "| {} | {} | {} | {} | {} | {} |\n",
-                    s.scenario,
-                    c.run.name,
-                    v.check,
-                    v.limit,
-                    if v.value.abs() >= 1e4 || v.value.fract() == 0.0 {
-                        format!("{}", v.value)
-                    } else {
-                        format!("{:.4}", v.value)
-                    },
-                    if v.passed { "yes" } else { "**NO**" }
-                ));
-            }
-        }
-    }
-    out
 }

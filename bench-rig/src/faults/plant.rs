@@ -21,7 +21,7 @@
 //! Deterministic (one ChaCha8 stream per fault from the scenario seed, fixed draws per active
 //! period), nothing allocates per period.
 
-use super::spec::{Fault, FaultKind, Target};
+use crate::scenario::fault_spec::{Fault, FaultKind, Target};
 use crate::transport::PlantLink;
 use plant_emulator::StepReport;
 use rand::{Rng, SeedableRng};

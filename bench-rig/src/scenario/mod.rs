@@ -4,6 +4,8 @@
 //! numeric field. Errors name the file, line, column, field and what was expected; the CLI maps
 //! them to exit code 2. The format is documented in scenarios/README.md.
 
+pub mod fault_spec;
+
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
@@ -44,10 +46,10 @@ pub struct ScenarioFile {
     /// Scripted faults (`[[fault]]`, see `crate::faults`); checked against the model when the
     /// plant is built (`summary::plant_for`).
     #[serde(default, rename = "fault")]
-    pub faults: Vec<crate::faults::FaultSpec>,
+    pub faults: Vec<fault_spec::FaultSpec>,
     /// `[faults]`: plausibility range and `[faults.must_hold]` invariants.
     #[serde(default, rename = "faults")]
-    pub fault_settings: Option<crate::faults::FaultSettings>,
+    pub fault_settings: Option<fault_spec::FaultSettings>,
     /// Changes to the model for every run of this scenario (sensor delays, scaled parameters).
     #[serde(default)]
     pub plant: Option<PlantSpec>,
@@ -422,8 +424,8 @@ pub struct Scenario {
 /// The scenario `tidebench run` uses when given none: scenarios/paper-sinusoid.toml with
 /// models/padova-flume.toml, both compiled into the binary.
 pub fn embedded_default() -> Result<Scenario, ScenarioError> {
-    const SCENARIO: &str = include_str!("../../scenarios/paper-sinusoid.toml");
-    const MODEL: &str = include_str!("../../models/padova-flume.toml");
+    const SCENARIO: &str = include_str!("../../../scenarios/paper-sinusoid.toml");
+    const MODEL: &str = include_str!("../../../models/padova-flume.toml");
     let path = Path::new("embedded:scenarios/paper-sinusoid.toml");
     let file = parse_file(SCENARIO, path)?;
     Ok(Scenario {
@@ -454,16 +456,6 @@ impl Scenario {
                         .join(", ")
                 )
             })
-    }
-
-    /// The level the run starts at: `initial_level_cm`, or the reference at t = 0.
-    pub fn initial_level_cm(&self) -> Result<f64, String> {
-        if let Some(l) = &self.file.scenario.initial_level_cm {
-            return Ok(*l.get_ref());
-        }
-        use controller::reference::Reference;
-        let r = crate::laws::build_reference(&self.file.reference)?;
-        Ok(r.sample(wire::Seconds(0.0)).y_cm)
     }
 
     /// The operating point the plant is identified at: the reference's mean level.
