@@ -20,7 +20,6 @@ use plant_emulator::{Health, Plant, PlantState};
 use reports::{MetricsAccumulator, TrackingMetrics};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 use wire::{Seconds, Steps};
 
 /// Why a run could not be made at all (as opposed to a run that ended early, which is data).
@@ -413,12 +412,41 @@ pub fn prepare(sc: &Scenario, plant: &Plant) -> Result<Prepared, RunError> {
     })
 }
 
-/// Runs one controller of the scenario in lockstep and writes its recording into `out_dir`.
+/// The wall-clock seam. The library never reads the wall clock: a caller that wants the
+/// real-time factor passes one (the `tidebench` CLI's reads `std::time::Instant`); without one
+/// ([`NoWallClock`]) a run reports `wall_time_s` 0 and an infinite real-time factor.
+pub trait WallClock {
+    /// Seconds from an arbitrary origin, never decreasing.
+    fn now_s(&self) -> f64;
+}
+
+/// No wall clock: nothing is timed.
+pub struct NoWallClock;
+
+impl WallClock for NoWallClock {
+    fn now_s(&self) -> f64 {
+        0.0
+    }
+}
+
+/// Runs one controller of the scenario in lockstep and writes its recording into `out_dir`
+/// (untimed: [`run_controller_timed`] with [`NoWallClock`]).
 pub fn run_controller(
     sc: &Scenario,
     plant: &Plant,
     spec: &ControllerSpec,
     out_dir: &Path,
+) -> Result<ControllerRun, RunError> {
+    run_controller_timed(sc, plant, spec, out_dir, &NoWallClock)
+}
+
+/// [`run_controller`], with the loop's wall time read from `clock`.
+pub fn run_controller_timed(
+    sc: &Scenario,
+    plant: &Plant,
+    spec: &ControllerSpec,
+    out_dir: &Path,
+    clock: &dyn WallClock,
 ) -> Result<ControllerRun, RunError> {
     let p = prepare(sc, plant)?;
     let ctrl = build_controller(spec, p.limits)
@@ -434,7 +462,7 @@ pub fn run_controller(
     if crate::faults::enabled(sc) {
         let (mut fp, mut fc) = crate::faults::wrap(sc, plant, plant_link, ctrl_link)
             .map_err(|e| RunError::Setup(e.to_string()))?;
-        let started = Instant::now();
+        let started = clock.now_s();
         let end = run_loop(
             &p.spec,
             &p.reference,
@@ -445,7 +473,7 @@ pub fn run_controller(
             &mut sensors,
             &mut truth,
         )?;
-        let wall = started.elapsed().as_secs_f64();
+        let wall = clock.now_s() - started;
         let mut run = scoring.finish(spec, end.outcome, wall)?;
         if let Some(f) = run.faults.as_mut() {
             f.link = Some(fc.counters);
@@ -453,7 +481,7 @@ pub fn run_controller(
         }
         return Ok(run);
     }
-    let started = Instant::now();
+    let started = clock.now_s();
     let end = run_loop(
         &p.spec,
         &p.reference,
@@ -464,7 +492,7 @@ pub fn run_controller(
         &mut sensors,
         &mut truth,
     )?;
-    let wall = started.elapsed().as_secs_f64();
+    let wall = clock.now_s() - started;
     scoring.finish(spec, end.outcome, wall)
 }
 
@@ -490,55 +518,9 @@ pub fn slug(name: &str) -> String {
     out
 }
 
-/// A fresh output folder under `reports/runs/`: `<scenario>-<UTC timestamp>[-n]`.
-pub fn default_out_dir(root: &Path, scenario: &str) -> PathBuf {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_secs())
-        .unwrap_or(0);
-    let stamp = utc_stamp(secs);
-    let base = root.join("reports").join("runs");
-    let mut dir = base.join(format!("{}-{stamp}", slug(scenario)));
-    let mut n = 1;
-    while dir.exists() {
-        n += 1;
-        dir = base.join(format!("{}-{stamp}-{n}", slug(scenario)));
-    }
-    dir
-}
-
-/// `YYYYmmddTHHMMSSZ` from seconds since the Unix epoch (proleptic Gregorian calendar).
-pub fn utc_stamp(secs: u64) -> String {
-    let days = (secs / 86_400) as i64;
-    let rem = secs % 86_400;
-    // Civil date from a day count: shift the era to start on 0000-03-01 so leap days fall last.
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
-    format!(
-        "{y:04}{m:02}{d:02}T{:02}{:02}{:02}Z",
-        rem / 3600,
-        rem % 3600 / 60,
-        rem % 60
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn utc_stamp_of_known_instants() {
-        assert_eq!(utc_stamp(0), "19700101T000000Z");
-        assert_eq!(utc_stamp(951_782_400), "20000229T000000Z");
-        assert_eq!(utc_stamp(1_797_271_510), "20261214T180510Z");
-    }
 
     #[test]
     fn slug_keeps_alphanumerics() {

@@ -1,8 +1,10 @@
-//! The Zenoh boundary of tidebench.
+//! The Zenoh side of tidebench: the only crate that names Zenoh.
 //!
-//! Everything that knows Zenoh or the wall clock lives here or in the binaries that use it
-//! (`tidebench`, `plant-emulator`, `controller`); the bench-rig library stays transport- and
-//! clock-free. This crate gives them:
+//! The node binaries are here (`src/bin`): `tidebench-plant` (the plant emulator process),
+//! `tidebench-controller` (a controller process) and `tidebench-flood` (a hostile peer for the
+//! robustness tests); so is the runner the `tidebench` CLI calls for `--transport zenoh`
+//! ([`runner`], [`tune_link`], their options in [`args`]). The bench-rig library stays
+//! transport- and wall-clock-free. This crate gives:
 //!
 //! - [`config`]: the one default configuration (loopback only: multicast scouting and gossip
 //!   off, explicit `tcp/127.0.0.1` endpoints) and loading a user's Zenoh json5 file;
@@ -21,12 +23,13 @@
 //! received sample is a fresh buffer): the callers preallocate their own frame buffers, but the
 //! bytes Zenoh moves are not allocation-free. Typed errors ([`HilError`]); no panics on input.
 
+pub mod args;
 pub mod auth;
 pub mod config;
 pub mod latency;
+pub mod runner;
+pub mod tune_link;
 pub mod watchdog;
-
-pub use zenoh;
 
 use std::process::Child;
 use std::sync::atomic::{AtomicU64, Ordering};

@@ -41,3 +41,36 @@ pub fn require(what: &str, why: &str) {
     }
     eprintln!("NOT RUN: {what}: {why}");
 }
+
+/// A binary of the workspace in the target folder of the running test (`<target>/<profile>/`),
+/// for a test of one package that runs another package's binary (cargo builds every binary of
+/// the workspace under `cargo test --workspace`; alone, build it first). Panics, naming the
+/// build command, when it is not there.
+pub fn bin(name: &str) -> PathBuf {
+    let me = std::env::current_exe().expect("the test binary knows its path");
+    // <target>/<profile>/deps/<test binary>
+    let dir = me
+        .parent()
+        .and_then(Path::parent)
+        .expect("the test binary is in <target>/<profile>/deps");
+    let p = dir.join(name);
+    assert!(
+        p.is_file(),
+        "{} is not built (cargo build --release --workspace --bins)",
+        p.display()
+    );
+    p
+}
+
+/// Runs a binary with `args`; returns its exit code (-1 when killed), stdout and stderr.
+pub fn run_bin(path: &Path, args: &[&str]) -> (i32, String, String) {
+    let o = std::process::Command::new(path)
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot start {}: {e}", path.display()));
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into(),
+        String::from_utf8_lossy(&o.stderr).into(),
+    )
+}

@@ -1,0 +1,3 @@
+//! Helpers the library's integration tests share.
+
+pub use testkit::{repo, tmp};

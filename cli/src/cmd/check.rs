@@ -1,0 +1,84 @@
+//! `tidebench check`: run scenarios, name every broken threshold, write index.html and
+//! junit.xml (and, asked, docs/faults.md's table).
+
+use crate::error::{CliError, Status};
+use crate::{load, out, publish};
+use bench_rig::summary;
+use hil::args::FidelityArg;
+use std::path::PathBuf;
+
+/// `tidebench check`.
+#[derive(clap::Args)]
+pub struct CheckArgs {
+    /// Scenario files.
+    #[arg(required = true)]
+    scenarios: Vec<PathBuf>,
+    /// Output folder (one sub-folder per scenario; default: fresh folders under reports/runs/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Override the scenarios' stepper fidelity.
+    #[arg(long, value_enum)]
+    fidelity: Option<FidelityArg>,
+    /// Also write the fault table (every fault tried, how often, what held) of the scenarios
+    /// with faults to this markdown file (docs/faults.md's tables).
+    #[arg(long)]
+    faults_table: Option<PathBuf>,
+}
+
+/// Runs every scenario; [`Status::Finding`] when a threshold is broken.
+pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
+    let fidelity = a.fidelity.map(FidelityArg::spec);
+    let mut failed = Vec::new();
+    let mut cases = Vec::new();
+    let mut with_faults = Vec::new();
+    for p in &a.scenarios {
+        let sc = load::scenario(Some(p))?;
+        let slug = bench_rig::run::slug(&sc.file.scenario.name);
+        let dir = match &a.out {
+            Some(o) => o.join(&slug),
+            None => out::dir_or_default(None, &sc.file.scenario.name),
+        };
+        let s = summary::run_scenario_with(&sc, &dir, fidelity, None, &mut load::timed_run)?;
+        print!("{}", summary::table(&s));
+        publish::publish(&sc, &s, &dir, fidelity)?;
+        failed.extend(summary::failures(&s));
+        let href = match &a.out {
+            Some(_) => format!("{slug}/report.html"),
+            None => dir.join("report.html").display().to_string(),
+        };
+        cases.extend(publish::suite_cases(&s, &href));
+        if bench_rig::faults::enabled(&sc) {
+            with_faults.push(s);
+        }
+    }
+    let suite_dir = out::dir_or_default(a.out.clone(), "check");
+    std::fs::create_dir_all(&suite_dir).map_err(|e| CliError::io(&suite_dir, e))?;
+    let index = suite_dir.join("index.html");
+    let junit = suite_dir.join("junit.xml");
+    if let Some(path) = &a.faults_table {
+        let runs: Vec<&summary::Summary> = with_faults.iter().collect();
+        let md = bench_rig::faults_table::markdown(&runs, &path.display().to_string());
+        print!("{md}");
+        std::fs::write(path, &md).map_err(|e| CliError::io(path, e))?;
+        println!("check: wrote {}", path.display());
+    }
+    std::fs::write(
+        &index,
+        reports::suite::index_html("tidebench check", &cases),
+    )
+    .and_then(|_| std::fs::write(&junit, reports::suite::junit_xml("tidebench check", &cases)))
+    .map_err(|e| CliError::io(&suite_dir, e))?;
+    println!("check: wrote {} and {}", index.display(), junit.display());
+    if failed.is_empty() {
+        println!(
+            "check: {} scenario(s), every threshold holds",
+            a.scenarios.len()
+        );
+        return Ok(Status::Done);
+    }
+    for f in &failed {
+        eprintln!("FAIL {f}");
+    }
+    eprintln!("check: {} threshold(s) broken", failed.len());
+    Ok(Status::Finding)
+}

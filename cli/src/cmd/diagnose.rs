@@ -1,0 +1,69 @@
+//! `tidebench diagnose`: the diagnosis library on a recording, its report written out.
+
+use crate::error::{CliError, Status};
+use std::path::PathBuf;
+
+#[derive(clap::Args, Clone, Debug)]
+/// `tidebench diagnose` (docs/diagnosis.md).
+pub struct DiagnoseArgs {
+    /// Model file (models/padova-flume.toml, models/cascaded-tanks.toml, models/emps-force.toml).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Recording, CSV with a header row.
+    #[arg(long)]
+    pub recording: PathBuf,
+    /// Column mapping `port=column[unit],...` (`t`, `u` and the model's measured ports).
+    #[arg(long)]
+    pub columns: String,
+    /// Mapping of a separately recorded held-out experiment in the same file.
+    #[arg(long)]
+    pub holdout_columns: Option<String>,
+    /// Held-out share of the record when there is no held-out mapping.
+    #[arg(long, default_value_t = 0.3)]
+    pub holdout_fraction: f64,
+    /// Sample time when the mapping has no `t`.
+    #[arg(long)]
+    pub sample_time_s: Option<f64>,
+    /// Output folder for report.json, the improved model and the plots (default: a fresh
+    /// folder under reports/runs/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Runs the diagnosis, prints its summary and writes report.json, the improved model and the
+/// plots.
+pub fn run(a: &DiagnoseArgs) -> Result<Status, CliError> {
+    let mut req = diagnosis::Request::new(a.model.clone(), a.recording.clone(), &a.columns);
+    req.holdout_columns = a.holdout_columns.clone();
+    req.holdout_fraction = a.holdout_fraction;
+    req.sample_time_s = a.sample_time_s;
+    let report = diagnosis::diagnose(&req).map_err(|e| match e {
+        // a model that loads but cannot be simulated on the recording is a run failure
+        diagnosis::DiagnoseError::Simulation(_) => CliError::run(e),
+        _ => CliError::input(e),
+    })?;
+    print!("{}", report.terminal_summary());
+    let stem = a
+        .model
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("model");
+    let dir = crate::out::dir_or_default(a.out.clone(), &format!("diagnose-{stem}"));
+    std::fs::create_dir_all(&dir).map_err(|e| CliError::io(&dir, e))?;
+    let paths = diagnosis::write_outputs(&report, &dir).map_err(CliError::run)?;
+    for p in paths {
+        println!("  wrote {}", p.display());
+    }
+    Ok(status_of_verdict(report.verdict.kind()))
+}
+
+/// What a diagnosis that ran found: consistent (the model explains the recording to the noise,
+/// exit 0), named (missing physics named and the improved model written, exit 1), unexplained
+/// (a mismatch above the noise the library does not explain, exit 4).
+pub fn status_of_verdict(kind: &str) -> Status {
+    match kind {
+        "consistent" => Status::Done,
+        "named" => Status::Finding,
+        _ => Status::Unexplained,
+    }
+}

@@ -1,0 +1,64 @@
+//! `tidebench run`: every controller of a scenario, in process or over Zenoh; the table,
+//! summary.json, the report and the recordings.
+
+use crate::error::{CliError, Status};
+use crate::{load, out, publish};
+use bench_rig::summary;
+use hil::args::{FidelityArg, HilArgs, TransportArg};
+use std::path::PathBuf;
+
+/// `tidebench run` (default: the embedded paper sinusoid).
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// Scenario file (default: the embedded scenarios/paper-sinusoid.toml).
+    scenario: Option<PathBuf>,
+    /// Output folder (default: a fresh folder under reports/runs/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Override the scenario's stepper fidelity.
+    #[arg(long, value_enum)]
+    fidelity: Option<FidelityArg>,
+    #[command(flatten)]
+    hil: HilArgs,
+}
+
+/// Runs the scenario and writes its outputs.
+pub fn run(a: &RunArgs) -> Result<Status, CliError> {
+    let mut sc = load::scenario(a.scenario.as_deref())?;
+    let hil = &a.hil;
+    if let (TransportArg::Zenoh, Some(d)) = (hil.transport, hil.duration_s) {
+        // The plant emulator runs `d` s; the summary states the same run length.
+        let h = *sc.file.scenario.control_period_s.get_ref();
+        bench_rig::scenario::periods_of_duration(d, h).map_err(CliError::input)?;
+        *sc.file.scenario.duration_s.get_mut() = d;
+    }
+    let dir = out::dir_or_default(a.out.clone(), &sc.file.scenario.name);
+    let fidelity = a.fidelity.map(FidelityArg::spec);
+    let s = match hil.transport {
+        TransportArg::InProcess => {
+            summary::run_scenario_with(&sc, &dir, fidelity, None, &mut load::timed_run)?
+        }
+        TransportArg::Zenoh => {
+            if !sc.path.is_file() {
+                return Err(CliError::input(
+                    "--transport zenoh needs a scenario file (the node binaries load it)",
+                ));
+            }
+            std::fs::create_dir_all(&dir).map_err(|e| CliError::io(&dir, e))?;
+            let only = hil.only_names(&sc);
+            summary::run_scenario_with(
+                &sc,
+                &dir,
+                fidelity,
+                only.as_deref(),
+                &mut |sc, plant, spec, d| {
+                    hil::runner::run_one(hil, a.fidelity, sc, plant, spec, d, &out::progress)
+                },
+            )?
+        }
+    };
+    print!("{}", summary::table(&s));
+    println!("  wrote {}", dir.join("summary.json").display());
+    publish::publish(&sc, &s, &dir, fidelity)?;
+    Ok(Status::Done)
+}

@@ -1,0 +1,81 @@
+//! `tidebench`: the command line over the bench-rig library and hil's runner. `main` parses,
+//! dispatches to one file per subcommand ([`cmd`]) and turns the result into the exit status
+//! in one place ([`error::exit_code`]: 0 done, 1 a finding, 2 bad input, 3 a failed run,
+//! 4 an unexplained mismatch).
+
+mod cmd;
+mod error;
+mod load;
+mod out;
+mod publish;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "tidebench",
+    version,
+    about = "Hardware-in-the-loop bench for the Padova tide generator"
+)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run a scenario in lockstep and write recordings and summary.json (default: the embedded
+    /// paper sinusoid).
+    Run(cmd::run::RunArgs),
+    /// Zenoh latency: the bare ping-pong between two processes and the sensor-to-command round
+    /// trip through the real controller process, side by side, with HdrHistogram logs.
+    Latency(hil::args::LatencyArgs),
+    /// Run scenarios and exit 1 when any threshold they set is broken.
+    Check(cmd::check::CheckArgs),
+    /// Identify the scenario's plant with a step test and print the PI (SIMC, AMIGO) and i-PI
+    /// (the documented rule) parameters it gives.
+    Design(cmd::design::DesignArgs),
+    /// Identify the scenario's plant (repeated step tests: FOPDT with its uncertainty) and write
+    /// a scenario with PI (SIMC, AMIGO), i-PI and, with a dead time, delay-aware i-PI
+    /// parameters, which `tidebench check` runs (docs/tuning.md).
+    Tune(cmd::tune::TuneArgs),
+    /// Locate and name what a model leaves out of a recording, add it, and prove the fit
+    /// improves on held-out data (docs/diagnosis.md).
+    Diagnose(cmd::diagnose::DiagnoseArgs),
+    /// Write a closed-loop flume recording with one hidden effect (or none) and a few per cent
+    /// of parameter drift, seeded, for testing the diagnosis (docs/diagnosis.md).
+    Conceal(cmd::conceal::ConcealArgs),
+    /// Run the scenario's [sweep] (plant variations and seeds) in parallel, gate on quantiles;
+    /// exit 1 when a gate fails. With --partition K/N, run only that share (write its part).
+    Sweep(cmd::sweep::SweepArgs),
+    /// Merge the parts of a partitioned sweep into the summary one machine would write.
+    SweepMerge(cmd::sweep_merge::SweepMergeArgs),
+    /// Re-run the controller of a recording on its recorded sensor stream and compare the
+    /// commands; exit 1 at a divergence (naming its time), 0 when they all match.
+    Replay(cmd::replay::ReplayArgs),
+}
+
+fn main() -> ExitCode {
+    // A closed pipe (`tidebench ... | head`) ends the process quietly, as for any Unix tool,
+    // instead of a panic in println!.
+    #[cfg(unix)]
+    // SAFETY: resetting a signal disposition to its default before any thread exists.
+    #[allow(unsafe_code)]
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+    let result = match Cli::parse().cmd {
+        Cmd::Run(a) => cmd::run::run(&a),
+        Cmd::Latency(a) => cmd::latency::run(&a),
+        Cmd::Check(a) => cmd::check::run(&a),
+        Cmd::Design(a) => cmd::design::run(&a),
+        Cmd::Tune(a) => cmd::tune::run(&a),
+        Cmd::Diagnose(a) => cmd::diagnose::run(&a),
+        Cmd::Conceal(a) => cmd::conceal::run(&a),
+        Cmd::Sweep(a) => cmd::sweep::run(&a),
+        Cmd::SweepMerge(a) => cmd::sweep_merge::run(&a),
+        Cmd::Replay(a) => cmd::replay::run(&a),
+    };
+    error::exit_code(result)
+}

@@ -1,0 +1,111 @@
+//! The CLI as a user meets it: `run` on the embedded default, `check` passing and failing.
+
+use crate::common::{repo, tmp};
+use std::process::Command;
+
+#[test]
+fn run_without_arguments_uses_the_embedded_paper_sinusoid_and_writes_summary_and_recordings() {
+    let out = tmp("embedded");
+    let o = Command::new(env!("CARGO_BIN_EXE_tidebench"))
+        .current_dir(std::env::temp_dir())
+        .args(["run", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        stdout.contains("paper-sinusoid")
+            && stdout.contains("run length 1440 s")
+            && stdout.contains("h = 0.1 s"),
+        "{stdout}"
+    );
+    for col in [
+        "ITSE",
+        "ISE",
+        "IAE",
+        "ITAE",
+        "RMS e",
+        "max|e|",
+        "TV(u)",
+        "reversals",
+        "paper ITSE",
+    ] {
+        assert!(stdout.contains(col), "no {col} column: {stdout}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["run_length_s"], 1440.0);
+    for c in summary["controllers"].as_array().unwrap() {
+        let rec = out.join(c["recording"].as_str().unwrap());
+        let lines = std::fs::read_to_string(&rec).unwrap().lines().count();
+        // Header, one row per period, the end-of-run marker.
+        assert_eq!(lines, 1 + 14_400 + 1, "{}", rec.display());
+        assert!(c["real_time_factor"].as_f64().unwrap() > 1.0);
+    }
+}
+
+#[test]
+fn check_exits_1_and_names_the_broken_threshold_and_by_how_much() {
+    let dir = tmp("check");
+    let text = std::fs::read_to_string(repo().join("scenarios/paper-sinusoid.toml"))
+        .unwrap()
+        .replace(
+            "../models/padova-flume.toml",
+            repo().join("models/padova-flume.toml").to_str().unwrap(),
+        )
+        .replace("duration_s = 1440.0", "duration_s = 120.0")
+        .replace("transient_s = 240.0", "transient_s = 60.0")
+        .replace("itse_max_cm2_s2 = 200.0", "itse_max_cm2_s2 = 0.001");
+    let path = dir.join("tight.toml");
+    std::fs::write(&path, text).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_tidebench"))
+        .args([
+            "check",
+            path.to_str().unwrap(),
+            "--out",
+            dir.join("out").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("FAIL paper-sinusoid / i-PI (rule): itse_cm2_s2 ="),
+        "{err}"
+    );
+    assert!(err.contains("exceeds the limit 0.001 by"), "{err}");
+}
+
+#[test]
+fn check_exits_0_when_every_threshold_holds() {
+    let dir = tmp("pass");
+    let o = Command::new(env!("CARGO_BIN_EXE_tidebench"))
+        .args([
+            "check",
+            repo().join("scenarios/paper-flood.toml").to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(stdout.contains("every threshold holds"), "{stdout}");
+    // The suite's index page and JUnit XML, a testcase per controller and comparison.
+    let junit = std::fs::read_to_string(dir.join("junit.xml")).unwrap();
+    assert!(
+        junit.contains("<testsuite name=\"paper-flood\" tests=\"3\" failures=\"0\""),
+        "{junit}"
+    );
+    let index = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(index.contains("paper-flood/report.html"), "{index}");
+    assert!(dir.join("paper-flood/report.html").is_file());
+}

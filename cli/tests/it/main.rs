@@ -1,0 +1,19 @@
+//! The `tidebench` CLI's integration tests, one binary: the binary as a user runs it (exit
+//! codes, outputs, bad input). `common` has the shared helpers; testkit's counting allocator
+//! is the global allocator, for the allocation budgets of the hostile-input targets.
+
+#[global_allocator]
+static ALLOC: testkit::alloc::Counting = testkit::alloc::Counting;
+
+mod bad_input;
+mod cli;
+mod common;
+mod conceal_cli;
+mod concealed_independent;
+mod faults_shipped;
+mod hostile_input;
+mod no_data_lost;
+mod replay;
+mod saint_venant_loop;
+mod sweep;
+mod tune;

@@ -1,0 +1,133 @@
+//! The command-line options of the runs over Zenoh, shared by the `tidebench` CLI (which
+//! flattens them into its subcommands) and this crate's runner.
+
+use bench_rig::scenario::{FidelitySpec, Scenario};
+use clap::ValueEnum;
+use std::path::PathBuf;
+
+/// `--fidelity`: the stepper model of the run (overrides the scenario's).
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum, Debug)]
+pub enum FidelityArg {
+    /// The reduced drive (pulses to travel).
+    Reduced,
+    /// The full-fidelity drive (eq. 1: motor currents, detent).
+    Full,
+}
+
+impl FidelityArg {
+    /// The scenario-file value it stands for.
+    pub fn spec(self) -> FidelitySpec {
+        match self {
+            FidelityArg::Reduced => FidelitySpec::Reduced,
+            FidelityArg::Full => FidelitySpec::Full,
+        }
+    }
+
+    /// Its spelling on a command line (`--fidelity reduced`).
+    pub fn flag(self) -> &'static str {
+        match self {
+            FidelityArg::Reduced => "reduced",
+            FidelityArg::Full => "full",
+        }
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum, Debug)]
+pub enum TransportArg {
+    /// The controller is called directly (lockstep, deterministic).
+    InProcess,
+    /// The plant-emulator and controller binaries over Zenoh on loopback (docs/hil.md).
+    Zenoh,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum, Debug)]
+pub enum ModeArg {
+    Lockstep,
+    Realtime,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum, Debug)]
+pub enum Side {
+    /// Spawned by tidebench (the default).
+    Spawned,
+    /// Not started: tidebench waits for any process that speaks the wire format.
+    External,
+}
+
+#[derive(clap::Args, Clone, Debug)]
+pub struct HilArgs {
+    #[arg(long, value_enum, default_value = "in-process")]
+    pub transport: TransportArg,
+    /// Zenoh only: lockstep (wait for every command) or realtime (paced on the wall clock).
+    #[arg(long, value_enum, default_value = "lockstep")]
+    pub mode: ModeArg,
+    /// Zenoh only: `external` starts no controller and waits for one.
+    #[arg(long, value_enum, default_value = "spawned")]
+    pub controller: Side,
+    /// Zenoh only: `external` starts no plant emulator and waits for one.
+    #[arg(long, value_enum, default_value = "spawned")]
+    pub plant: Side,
+    /// Zenoh only: run just these controllers of the scenario (repeatable). With
+    /// `--controller external` the first controller of the scenario (or this one) labels the
+    /// run and gives its thresholds.
+    #[arg(long = "only")]
+    pub only: Vec<String>,
+    /// Zenoh only: a Zenoh json5 configuration file for every process (used as given).
+    #[arg(long)]
+    pub zenoh_config: Option<PathBuf>,
+    /// Zenoh only: the plant emulator listens on tcp/127.0.0.1:PORT (default: a free port).
+    #[arg(long)]
+    pub port: Option<u16>,
+    #[arg(long, default_value = wire::DEFAULT_PREFIX)]
+    pub prefix: String,
+    /// Zenoh only: override the scenario's run length (e.g. a 10-minute real-time run).
+    #[arg(long)]
+    pub duration_s: Option<f64>,
+    /// Zenoh only: how long to wait for each peer to appear.
+    #[arg(long, default_value_t = 10.0)]
+    pub startup_timeout_s: f64,
+}
+
+impl HilArgs {
+    /// The controllers of `sc` this run is limited to: `--only`, or with an external controller
+    /// the first of the scenario (it labels the run); `None`: all of them.
+    pub fn only_names(&self, sc: &Scenario) -> Option<Vec<String>> {
+        if !self.only.is_empty() {
+            Some(self.only.clone())
+        } else if self.controller == Side::External {
+            sc.file.controllers.first().map(|c| vec![c.name.clone()])
+        } else {
+            None
+        }
+    }
+}
+
+#[derive(clap::Args, Clone, Debug)]
+pub struct LatencyArgs {
+    /// Round trips per second (0: back to back, as z_ping does).
+    #[arg(long, default_value_t = 100.0)]
+    pub rate_hz: f64,
+    /// Measured round trips of each kind (after the warm-up).
+    #[arg(long, default_value_t = 2000)]
+    pub samples: u64,
+    /// Warm-up round trips of each kind, not recorded.
+    #[arg(long, default_value_t = 200)]
+    pub warmup: u64,
+    /// Payload of the bare ping-pong (the SensorSample is 84 bytes).
+    #[arg(long, default_value_t = 84)]
+    pub payload_bytes: usize,
+    /// Scenario whose controller answers the samples (default scenarios/paper-sinusoid.toml).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Controller of that scenario (default: its first).
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// Also run this scenario in lockstep over Zenoh (same run) and compare its cost per period
+    /// with the back-to-back bare round trip.
+    #[arg(long)]
+    pub lockstep: Option<PathBuf>,
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[arg(long, default_value = "tidebench/latency")]
+    pub prefix: String,
+}

@@ -1,0 +1,567 @@
+//! The `tidebench` binary's Zenoh side (a module of `src/main.rs`, not of the library): running
+//! one controller of a scenario over Zenoh with the plant-emulator and controller binaries, and
+//! `tidebench latency`.
+
+use crate::args::{FidelityArg, HilArgs, LatencyArgs, ModeArg, Side};
+use crate::latency::{write_interval_log, LatencyHist};
+use crate::{ChildGuard, Keys, MonoClock};
+use anyhow::{bail, Context, Result};
+use bench_rig::run::{ControllerRun, Outcome, Row, RowSink, RunError, Scoring};
+use bench_rig::scenario::{ControllerSpec, Scenario};
+use bench_rig::transport::record;
+use plant_emulator::Plant;
+use std::path::{Path, PathBuf};
+use std::process::{Command as Proc, Stdio};
+use std::time::{Duration, Instant};
+use zenoh::handlers::FifoChannel;
+use zenoh::Wait;
+
+/// A node binary next to the running `tidebench` (cargo puts every binary of a workspace in
+/// one target folder, `cargo install` in one bin folder).
+pub(crate) fn sibling(name: &str) -> Result<PathBuf> {
+    let me = std::env::current_exe().context("locating tidebench")?;
+    let p = me.with_file_name(name);
+    if !p.is_file() {
+        bail!(
+            "{} not found next to {} (build the node binaries: cargo build --release -p hil --bins)",
+            name,
+            me.display()
+        );
+    }
+    Ok(p)
+}
+
+fn spawn(name: &str, args: &[String]) -> Result<ChildGuard> {
+    let child = Proc::new(sibling(name)?)
+        .args(args)
+        .stdin(Stdio::null())
+        .spawn()
+        .with_context(|| format!("starting {name}"))?;
+    Ok(ChildGuard::new(name, child))
+}
+
+fn setup(e: impl std::fmt::Display) -> RunError {
+    RunError::Setup(e.to_string())
+}
+
+/// Runs one controller of `sc` over Zenoh and scores it exactly as the in-process run does.
+/// `progress(done, total)` is called every 10 periods.
+pub fn run_one(
+    a: &HilArgs,
+    fidelity: Option<FidelityArg>,
+    sc: &Scenario,
+    plant: &Plant,
+    spec: &ControllerSpec,
+    out_dir: &Path,
+    progress: &dyn Fn(usize, usize),
+) -> Result<ControllerRun, RunError> {
+    run_one_inner(a, fidelity, sc, plant, spec, out_dir, progress)
+        .map_err(|e| setup(format!("{e:#}")))
+}
+
+fn run_one_inner(
+    a: &HilArgs,
+    fidelity: Option<FidelityArg>,
+    sc: &Scenario,
+    plant: &Plant,
+    spec: &ControllerSpec,
+    out_dir: &Path,
+    progress: &dyn Fn(usize, usize),
+) -> Result<ControllerRun> {
+    let keys = Keys::new(&a.prefix);
+    let port = match a.port {
+        Some(p) => p,
+        None => crate::free_loopback_port()?,
+    };
+    let timeout = Duration::from_secs_f64(a.startup_timeout_s);
+    let scenario = sc.path.display().to_string();
+    let mut common = vec![
+        "--prefix".to_string(),
+        a.prefix.clone(),
+        "--port".into(),
+        port.to_string(),
+    ];
+    if let Some(c) = &a.zenoh_config {
+        common.extend(["--zenoh-config".into(), c.display().to_string()]);
+    }
+    let external_controller = a.controller == Side::External;
+    let label = if external_controller {
+        "external".to_string()
+    } else {
+        spec.name.clone()
+    };
+    let mut plant_child = None;
+    if a.plant == Side::Spawned {
+        let mut args = vec![
+            scenario.clone(),
+            "--controller".into(),
+            label.clone(),
+            "--mode".into(),
+            match a.mode {
+                ModeArg::Lockstep => "lockstep".into(),
+                ModeArg::Realtime => "realtime".into(),
+            },
+            "--startup-timeout-s".into(),
+            a.startup_timeout_s.to_string(),
+        ];
+        if let Some(f) = fidelity {
+            args.extend([
+                "--fidelity".into(),
+                match f {
+                    FidelityArg::Reduced => "reduced".into(),
+                    FidelityArg::Full => "full".into(),
+                },
+            ]);
+        }
+        if let Some(d) = a.duration_s {
+            args.extend(["--duration-s".into(), d.to_string()]);
+        }
+        args.extend(common.iter().cloned());
+        plant_child = Some(spawn("tidebench-plant", &args)?);
+        if a.zenoh_config.is_none() && !crate::wait_for_port(port, timeout) {
+            bail!(
+                "the plant emulator did not listen on tcp/127.0.0.1:{port} within {} s",
+                timeout.as_secs_f64()
+            );
+        }
+    }
+    let cfg = crate::config::choose(
+        a.zenoh_config.as_deref(),
+        crate::config::Role::Connect,
+        port,
+    )?;
+    let session = crate::open(cfg)?;
+    let records = session
+        .declare_subscriber(keys.record.clone())
+        .with(FifoChannel::new(1 << 16))
+        .wait()
+        .map_err(crate::HilError::zenoh)?;
+    let token = session
+        .liveliness()
+        .declare_token(keys.alive_bench.clone())
+        .wait()
+        .map_err(crate::HilError::zenoh)?;
+    let mut controller_child = None;
+    if !external_controller {
+        let mut args = vec![scenario.clone(), "--controller".into(), spec.name.clone()];
+        args.extend(common.iter().cloned());
+        controller_child = Some(spawn("tidebench-controller", &args)?);
+    } else {
+        eprintln!(
+            "waiting {} s for an external controller on {} (tcp/127.0.0.1:{port}; it must declare the liveliness token {})",
+            timeout.as_secs_f64(),
+            keys.prefix,
+            keys.alive_controller
+        );
+    }
+    let what_plant = if a.plant == Side::External {
+        "plant (external)"
+    } else {
+        "plant emulator"
+    };
+    crate::wait_for_token(&session, &keys.alive_plant, what_plant, timeout)?;
+    let what_ctrl = if external_controller {
+        "controller (external)"
+    } else {
+        "controller"
+    };
+    crate::wait_for_token(&session, &keys.alive_controller, what_ctrl, timeout)?;
+
+    let realtime = matches!(a.mode, ModeArg::Realtime);
+    let mut scoring = Scoring::create(sc, plant, &label, out_dir, realtime)?;
+    let (ns, nt) = (plant.sensors().len(), plant.truth_channels().len());
+    let mut sensors = vec![0.0; ns];
+    let mut truth = vec![0.0; nt];
+    let names: Vec<&'static str> = Vec::new();
+    let intern = |s: &str| -> &'static str {
+        names
+            .iter()
+            .copied()
+            .find(|n| *n == s)
+            .unwrap_or_else(|| Box::leak(s.to_string().into_boxed_str()))
+    };
+    let started = Instant::now();
+    // Records stop when the plant stops; allow for the slowest command wait and a real-time run.
+    let idle = Duration::from_secs_f64(a.startup_timeout_s.max(5.0) + 10.0);
+    let mut expected = 0u64;
+    let mut bad_records = 0u64;
+    let h_s = *sc.file.scenario.control_period_s.get_ref();
+    let total_periods = (a
+        .duration_s
+        .unwrap_or(*sc.file.scenario.duration_s.get_ref())
+        / h_s)
+        .round() as u64;
+    let (outcome, link) = loop {
+        match records.recv_timeout(idle) {
+            Ok(Some(s)) => {
+                let b = s.payload().to_bytes();
+                if b.first() == Some(&record::END) && b.len() >= 2 {
+                    let v: serde_json::Value = serde_json::from_slice(&b[2..])
+                        .unwrap_or_else(|e| serde_json::json!({"error": e.to_string()}));
+                    let outcome: Outcome = serde_json::from_value(v["outcome"].clone()).unwrap_or(
+                        Outcome::LinkFailed {
+                            t_s: 0.0,
+                            detail: "unreadable end record".into(),
+                        },
+                    );
+                    break (outcome, Some(v["link"].clone()));
+                }
+                match record::decode_row(&b, &mut sensors, &mut truth, intern) {
+                    Ok(r) => {
+                        if r.k != expected {
+                            bad_records += 1;
+                            eprintln!("record {} arrived where {expected} was expected", r.k);
+                        }
+                        expected = r.k + 1;
+                        if r.k % 10 == 0 || expected == total_periods {
+                            progress(expected as usize, total_periods as usize);
+                        }
+                        scoring.row(&Row {
+                            k: r.k,
+                            t: r.t,
+                            reference: r.reference,
+                            y_cm: r.y_cm,
+                            out: r.out,
+                            sensors: &sensors,
+                            truth: &truth,
+                            health: r.health,
+                            at_end_stop: r.at_end_stop,
+                            fault_active: r.fault_active,
+                            fault_effect: r.fault_effect,
+                        })?;
+                    }
+                    Err(e) => {
+                        bad_records += 1;
+                        eprintln!("drop: record dropped: {e}");
+                    }
+                }
+            }
+            _ => {
+                break (
+                    Outcome::LinkFailed {
+                        t_s: expected as f64 * *sc.file.scenario.control_period_s.get_ref(),
+                        detail: format!(
+                            "no record from the plant for {} s after period {expected}",
+                            idle.as_secs_f64()
+                        ),
+                    },
+                    None,
+                )
+            }
+        }
+    };
+    let bench_wall = started.elapsed().as_secs_f64();
+    drop(token);
+    let mut link = link.unwrap_or(serde_json::json!({"transport": "zenoh"}));
+    link["bench_wall_time_s"] = bench_wall.into();
+    link["bad_records"] = bad_records.into();
+    // The plant's own loop time is the run's wall time (the bench drains records alongside).
+    let wall = link["loop_wall_time_s"].as_f64().unwrap_or(bench_wall);
+    if let Some(c) = controller_child {
+        link["controller_exit"] = format!("{:?}", c.finish(Duration::from_secs(5))).into();
+    }
+    if let Some(p) = plant_child {
+        link["plant_exit"] = format!("{:?}", p.finish(Duration::from_secs(5))).into();
+    }
+    let _ = session.close().wait();
+    let mut run = scoring.finish(spec, outcome, wall)?;
+    if external_controller {
+        run.name = label;
+        run.kind = "external".into();
+    }
+    run.link = Some(link);
+    Ok(run)
+}
+
+/// `tidebench latency`.
+pub fn latency(a: &LatencyArgs) -> Result<()> {
+    let repo_default = PathBuf::from("scenarios/paper-sinusoid.toml");
+    let scenario = a.scenario.clone().unwrap_or(repo_default);
+    let sc = bench_rig::scenario::load(&scenario).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let ctrl_name = match &a.controller {
+        Some(n) => n.clone(),
+        None => sc
+            .file
+            .controllers
+            .first()
+            .map(|c| c.name.clone())
+            .context("the scenario has no controller")?,
+    };
+    let out = a
+        .out
+        .clone()
+        .context("latency: no output folder (the CLI gives its default)")?;
+    std::fs::create_dir_all(&out)?;
+    let keys = Keys::new(&a.prefix);
+    let port = crate::free_loopback_port()?;
+    let session = crate::open(crate::config::loopback(crate::config::Role::Listen, port)?)?;
+    let token = session
+        .liveliness()
+        .declare_token(keys.alive_bench.clone())
+        .wait()
+        .map_err(crate::HilError::zenoh)?;
+    let common = [
+        "--prefix".to_string(),
+        a.prefix.clone(),
+        "--port".into(),
+        port.to_string(),
+    ];
+    let mut pong_args = vec!["--pong".to_string()];
+    pong_args.extend(common.iter().cloned());
+    // The pong and the controller both declare `alive/controller`: use two prefixes.
+    let ctrl_keys = Keys::new(&format!("{}/ctrl", a.prefix));
+    let ctrl_args = vec![
+        scenario.display().to_string(),
+        "--controller".into(),
+        ctrl_name.clone(),
+        "--prefix".into(),
+        ctrl_keys.prefix.clone(),
+        "--port".into(),
+        port.to_string(),
+    ];
+    let pong = spawn("tidebench-controller", &pong_args)?;
+    let ctrl = spawn("tidebench-controller", &ctrl_args)?;
+    let t = Duration::from_secs(10);
+    crate::wait_for_token(&session, &keys.alive_controller, "pong process", t)?;
+    crate::wait_for_token(&session, &ctrl_keys.alive_controller, "controller", t)?;
+
+    let qos = |k: &str| crate::control_publisher(&session, k.to_string());
+    let ping = qos(&keys.ping)?;
+    let samples = qos(&ctrl_keys.sample)?;
+    // The bench plays the plant here: the controller answers only the plant's identity.
+    let plant_id = crate::auth::Identity::new(crate::auth::Role::Plant, "plant")?.attachment();
+    let pongs = session
+        .declare_subscriber(keys.pong.clone())
+        .with(FifoChannel::new(64))
+        .wait()
+        .map_err(crate::HilError::zenoh)?;
+    let commands = session
+        .declare_subscriber(ctrl_keys.command.clone())
+        .with(FifoChannel::new(64))
+        .wait()
+        .map_err(crate::HilError::zenoh)?;
+    let clock = MonoClock::new();
+    let mut payload = vec![0u8; a.payload_bytes.max(8)];
+    let mut sbuf = [0u8; wire::SensorSample::LEN];
+    let mut bare = LatencyHist::new();
+    let mut through = LatencyHist::new();
+    let (mut lost_bare, mut lost_ctrl) = (0u64, 0u64);
+    let period = if a.rate_hz > 0.0 {
+        Some(Duration::from_secs_f64(1.0 / a.rate_hz))
+    } else {
+        None
+    };
+    let wait = Duration::from_millis(500);
+    let total = a.warmup + a.samples;
+    let mut next = Instant::now();
+    let started = Instant::now();
+    for i in 0..total {
+        let record = i >= a.warmup;
+        // Alternate which goes first, so neither always follows the idle sleep.
+        let order: [bool; 2] = if i % 2 == 0 {
+            [true, false]
+        } else {
+            [false, true]
+        };
+        for bare_turn in order {
+            if bare_turn {
+                // (a) bare ping-pong
+                payload[..8].copy_from_slice(&i.to_le_bytes());
+                let t0 = clock.now_ns();
+                ping.put(&payload[..])
+                    .wait()
+                    .map_err(crate::HilError::zenoh)?;
+                loop {
+                    match pongs.recv_timeout(wait) {
+                        Ok(Some(s)) => {
+                            let b = s.payload().to_bytes();
+                            if b.len() >= 8 && b[..8] == i.to_le_bytes() {
+                                if record {
+                                    bare.record_ns(clock.now_ns() - t0);
+                                }
+                                break;
+                            }
+                        }
+                        _ => {
+                            lost_bare += 1;
+                            break;
+                        }
+                    }
+                }
+            } else {
+                // (b) a SensorSample through the real controller
+                let s = wire::SensorSample {
+                    final_sample: false,
+                    reset: i == 0,
+                    sample_invalid: false,
+                    seq: i,
+                    t_s: i as f64 * 0.1,
+                    sent_ns: clock.now_ns(),
+                    y_cm: 33.5,
+                    sea_cm: 33.5,
+                    weir_mm: 0.0,
+                    yr_cm: 33.5,
+                    dyr_cm_per_s: 0.0,
+                    dt_s: 0.1,
+                    applied_steps: 0,
+                };
+                s.encode(&mut sbuf);
+                samples
+                    .put(&sbuf[..])
+                    .attachment(&plant_id[..])
+                    .wait()
+                    .map_err(crate::HilError::zenoh)?;
+                loop {
+                    match commands.recv_timeout(wait) {
+                        Ok(Some(smp)) => {
+                            if let Ok(c) = wire::Command::decode(&smp.payload().to_bytes()) {
+                                if c.answers_seq == i {
+                                    if record {
+                                        through.record_ns(clock.now_ns() - c.echo_sent_ns);
+                                    }
+                                    break;
+                                }
+                            }
+                        }
+                        _ => {
+                            lost_ctrl += 1;
+                            break;
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(p) = period {
+            next += p;
+            let now = Instant::now();
+            if next > now {
+                std::thread::sleep(next - now);
+            } else {
+                next = now;
+            }
+        }
+    }
+    let dur = started.elapsed();
+    let (b, c) = (bare.summary(), through.summary());
+    let ratio = |x: f64, y: f64| if y > 0.0 { x / y } else { f64::NAN };
+    let mut report = serde_json::json!({
+        "machine": machine(),
+        "rate_hz": a.rate_hz,
+        "samples": a.samples,
+        "warmup": a.warmup,
+        "payload_bytes": payload.len(),
+        "controller": ctrl_name,
+        "bare_ping_pong": b,
+        "controller_round_trip": c,
+        "lost_bare": lost_bare,
+        "lost_controller": lost_ctrl,
+        "ratio_p50": ratio(c.p50_us, b.p50_us),
+        "ratio_p99": ratio(c.p99_us, b.p99_us),
+        "histograms": "latency.hlog",
+    });
+    println!(
+        "{:<26} {:>9} {:>9} {:>9} {:>9} {:>9}   [us]",
+        "round trip", "p50", "p90", "p99", "p99.9", "max"
+    );
+    for (n, p) in [("bare zenoh ping-pong", b), ("through the controller", c)] {
+        println!(
+            "{n:<26} {:>9.1} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
+            p.p50_us, p.p90_us, p.p99_us, p.p999_us, p.max_us
+        );
+    }
+    println!(
+        "ratio controller/bare: p50 {:.2}, p99 {:.2} ({} samples each at {} Hz, lost {lost_bare}/{lost_ctrl})",
+        ratio(c.p50_us, b.p50_us),
+        ratio(c.p99_us, b.p99_us),
+        a.samples,
+        a.rate_hz
+    );
+    drop(token);
+    pong.finish(Duration::from_secs(3));
+    drop(ctrl);
+    let _ = session.close().wait();
+    write_interval_log(
+        &out.join("latency.hlog"),
+        &[
+            ("bare_ping_pong", &bare, dur),
+            ("controller_round_trip", &through, dur),
+        ],
+    )?;
+    if let Some(ls) = &a.lockstep {
+        let lock = lockstep_cost(ls, &out)?;
+        report["lockstep"] = lock;
+    }
+    std::fs::write(
+        out.join("latency.json"),
+        serde_json::to_string_pretty(&report)? + "\n",
+    )?;
+    println!("  wrote {}", out.join("latency.json").display());
+    Ok(())
+}
+
+/// Runs a scenario in lockstep over Zenoh (one controller: the first) and reports its cost per
+/// period against a back-to-back bare ping-pong measured just before, in this same invocation.
+fn lockstep_cost(scenario: &Path, out: &Path) -> Result<serde_json::Value> {
+    let exe = std::env::current_exe()?;
+    let b2b = out.join("back-to-back");
+    let st = Proc::new(&exe)
+        .args(["latency", "--rate-hz", "0", "--samples", "5000", "--out"])
+        .arg(&b2b)
+        .stdout(Stdio::null())
+        .status()?;
+    anyhow::ensure!(st.success(), "back-to-back ping-pong failed");
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(b2b.join("latency.json"))?)?;
+    let bare_mean = v["bare_ping_pong"]["mean_us"].as_f64().unwrap_or(f64::NAN);
+    let bare_p50 = v["bare_ping_pong"]["p50_us"].as_f64().unwrap_or(f64::NAN);
+    let run_dir = out.join("lockstep");
+    let st = Proc::new(&exe)
+        .arg("run")
+        .arg(scenario)
+        .args(["--transport", "zenoh", "--out"])
+        .arg(&run_dir)
+        .stdout(Stdio::null())
+        .status()?;
+    anyhow::ensure!(
+        st.code().is_some_and(|c| c == 0 || c == 1),
+        "lockstep run failed"
+    );
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(run_dir.join("summary.json"))?)?;
+    let mut rows = Vec::new();
+    for c in s["controllers"].as_array().into_iter().flatten() {
+        let per = c["link"]["wall_time_per_period_us"]
+            .as_f64()
+            .unwrap_or(f64::NAN);
+        println!(
+            "lockstep over zenoh, {}: {per:.1} us per period = {:.2}x the bare mean round trip ({bare_mean:.1} us; p50 {bare_p50:.1} us), real-time factor {:.0}x",
+            c["name"].as_str().unwrap_or("?"),
+            per / bare_mean,
+            c["real_time_factor"].as_f64().unwrap_or(f64::NAN)
+        );
+        rows.push(serde_json::json!({
+            "controller": c["name"], "wall_time_per_period_us": per,
+            "ratio_to_bare_mean": per / bare_mean, "ratio_to_bare_p50": per / bare_p50,
+            "real_time_factor": c["real_time_factor"], "digest": c["digest"],
+        }));
+    }
+    Ok(serde_json::json!({
+        "bare_back_to_back_mean_us": bare_mean, "bare_back_to_back_p50_us": bare_p50,
+        "controllers": rows,
+    }))
+}
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let n = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(0);
+    format!("{cpu}, {n} cores")
+}

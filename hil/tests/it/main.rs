@@ -1,0 +1,11 @@
+//! hil's integration tests, one binary: the node binaries and the CLI over real Zenoh sessions
+//! on loopback (parity with lockstep, hostile and stray peers, the watchdog, the link tuning,
+//! an external Python controller). `common` has the shared helpers.
+
+mod common;
+mod hil_bad_input;
+mod hil_hostile;
+mod hil_parity;
+mod hil_python;
+mod hil_watchdog;
+mod tune_link;
