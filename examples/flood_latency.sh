@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Side by side: the lockstep PI run over Zenoh alone and under hil-flood, N pairs
-# (docs/hostile-input.md). Run from the repository root after cargo build --release -p bench-rig:
+# Side by side: the lockstep PI run over Zenoh alone and under tidebench-flood, N pairs
+# (docs/hostile-input.md). Run from the repository root after cargo build --release --workspace --bins:
 #   N=3 RATE=20000 examples/flood_latency.sh
 set -euo pipefail
 BIN=${BIN:-target/release}
@@ -11,7 +11,7 @@ for i in $(seq 1 "$N"); do
     port=$(python3 -c 'import socket;s=socket.socket();s.bind(("127.0.0.1",0));print(s.getsockname()[1])')
     out=$(mktemp -d)
     if [ $mode = flood ]; then
-      "$BIN/hil-flood" --port "$port" --rate-hz "$RATE" --seed "$i" >"$out/flood.json" 2>/dev/null &
+      "$BIN/tidebench-flood" --port "$port" --rate-hz "$RATE" --seed "$i" >"$out/flood.json" 2>/dev/null &
       fp=$!
     fi
     "$BIN/tidebench" run scenarios/paper-sinusoid.toml --transport zenoh --only "PI (Table 3)" \

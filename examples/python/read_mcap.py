@@ -1,5 +1,5 @@
 """Reads a tidebench MCAP recording with the `mcap` package (pip install mcap) and prints what
-it holds: channels, messages, attachments. Used by bench-rig/tests/mcap_recording.rs as a reader
+it holds: channels, messages, attachments. Used by bench-rig/tests/it/mcap_recording.rs as a reader
 nobody on this project wrote."""
 import sys
 

@@ -558,7 +558,7 @@ pub fn tune(sc: &Scenario, repeats: u32, a: &TuneLinkArgs) -> Result<Tuning, Ben
     );
     let who = match a.plant {
         Side::External => "an external plant",
-        Side::Spawned => "a spawned plant-emulator as the plant",
+        Side::Spawned => "a spawned tidebench-plant as the plant",
     };
     let mode = match a.mode {
         ModeArg::Lockstep => "lockstep",

@@ -1,6 +1,6 @@
 //! MCAP recordings: written beside the CSV, read back by the mcap crate's reader with every
 //! channel and attachment present, and by the Python `mcap` package (a reader nobody here wrote)
-//! when `TIDEBENCH_PYTHON_MCAP=1` (set by .ci/run after installing it).
+//! when it is installed (`.ci/run` installs it; under `TIDEBENCH_REQUIRE=1` its absence fails).
 
 use bench_rig::scenario;
 use bench_rig::summary::run_scenario;
@@ -57,7 +57,16 @@ fn mcap_recording_reads_back_with_every_channel_and_attachment() {
         stats.messages
     );
 
-    if std::env::var("TIDEBENCH_PYTHON_MCAP").as_deref() == Ok("1") {
+    let python_mcap = std::process::Command::new("python3")
+        .args(["-c", "import mcap.reader"])
+        .status()
+        .is_ok_and(|s| s.success());
+    if !python_mcap {
+        testkit::require(
+            "python3 with the mcap package (pip install mcap==1.6.0), to read the file back",
+            "`import mcap.reader` fails",
+        );
+    } else {
         let script = repo.join("examples/python/read_mcap.py");
         let o = std::process::Command::new("python3")
             .arg(&script)

@@ -300,7 +300,7 @@ fn an_existing_folder_that_refuses_files_is_an_error_before_the_run() {
     // /proc/1 exists and is a folder, but not even root can create a file in it.
     let out = Path::new("/proc/1");
     if !out.is_dir() {
-        eprintln!("skipped: /proc/1 is not a folder here");
+        testkit::require("a /proc/1 folder", "/proc/1 is not a folder here");
         return;
     }
     let dir = tmp("proc");
@@ -348,15 +348,19 @@ fn a_full_disk_stops_the_run_cleanly_and_keeps_what_was_written() {
     match mounted {
         Ok(o) if o.status.success() => {}
         Ok(o) => {
-            eprintln!(
-                "skipped: cannot mount a small tmpfs ({}); the write-error path is covered by \
-                 a_write_error_stops_the_recording_cleanly_with_the_error_and_keeps_what_was_written",
-                String::from_utf8_lossy(&o.stderr).trim()
+            // the write-error path is also covered, without a mount, by
+            // a_write_error_stops_the_recording_cleanly_with_the_error_and_keeps_what_was_written
+            testkit::require(
+                "mounting a small tmpfs (root and mount)",
+                &format!(
+                    "mount failed: {}",
+                    String::from_utf8_lossy(&o.stderr).trim()
+                ),
             );
             return;
         }
         Err(e) => {
-            eprintln!("skipped: no mount command ({e})");
+            testkit::require("a mount command", &e.to_string());
             return;
         }
     }

@@ -59,7 +59,7 @@ fn malformed_samples_are_counted_and_never_answered() {
         .args(["--port", &port.to_string()])
         .spawn()
         .unwrap();
-    let guard = hil::ChildGuard::new("controller", child);
+    let guard = hil::ChildGuard::new("tidebench-controller", child);
     hil::wait_for_token(
         &session,
         &keys.alive_controller,

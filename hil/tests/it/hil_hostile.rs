@@ -1,7 +1,7 @@
 //! Issue 6, hostile input over Zenoh and who may talk to the bench (docs/hostile-input.md):
 //!
 //! - a flood of malformed, unidentified, duplicated and replayed frames on the command and
-//!   sample keys, from another local process (`hil-flood`), leaves a lockstep run's recording,
+//!   sample keys, from another local process (`tidebench-flood`), leaves a lockstep run's recording,
 //!   digest and metrics unchanged; the drops are counted and reported;
 //! - the plant refuses a command whose sender is not the configured controller (no identity,
 //!   another controller's name, the plant's role), counts it, and never applies it.
@@ -41,7 +41,7 @@ fn controller_drops(stderr: &str) -> (u64, u64) {
     let line = stderr
         .lines()
         .rev()
-        .find(|l| l.starts_with("controller: answered"))
+        .find(|l| l.starts_with("tidebench-controller: answered"))
         .unwrap_or_else(|| panic!("no controller summary line in:\n{stderr}"));
     let num = |word: &str| -> u64 {
         let before = &line[..line.find(word).unwrap()];
@@ -71,7 +71,7 @@ fn a_flood_of_hostile_frames_leaves_the_lockstep_result_unchanged() {
     );
     let a = summary(&calm);
 
-    // The same run while hil-flood hammers the keys.
+    // The same run while tidebench-flood hammers the keys.
     let port = hil::free_loopback_port().unwrap();
     let flooded = out_dir("flooded");
     let bench = bench_cmd(&flooded, port)
@@ -86,7 +86,7 @@ fn a_flood_of_hostile_frames_leaves_the_lockstep_result_unchanged() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let flood = hil::ChildGuard::new("hil-flood", flood);
+    let flood = hil::ChildGuard::new("tidebench-flood", flood);
     let o = bench.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert_eq!(o.status.code(), Some(0), "{err}");

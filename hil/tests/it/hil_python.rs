@@ -19,18 +19,16 @@ impl Drop for Kill {
 
 #[test]
 fn a_python_pi_closes_the_loop_and_is_scored() {
-    let required = std::env::var("TIDEBENCH_REQUIRE_PYTHON").as_deref() == Ok("1");
     let ok = Command::new("python3")
         .args(["-c", "import zenoh"])
         .status()
         .map(|s| s.success())
         .unwrap_or(false);
     if !ok {
-        assert!(
-            !required,
-            "python3 with eclipse-zenoh is required (TIDEBENCH_REQUIRE_PYTHON=1) but `import zenoh` fails"
+        testkit::require(
+            "python3 with eclipse-zenoh (pip install eclipse-zenoh==1.10.2)",
+            "`import zenoh` fails",
         );
-        eprintln!("NOT RUN: python3 cannot import zenoh (pip install eclipse-zenoh==1.10.2)");
         return;
     }
     let port = std::net::TcpListener::bind("127.0.0.1:0")

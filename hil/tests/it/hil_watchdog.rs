@@ -66,7 +66,7 @@ fn plant(sc: &Path, port: u16, prefix: &str, duration_s: f64, extra: &[&str]) ->
         hil::wait_for_port(port, Duration::from_secs(30)),
         "plant port"
     );
-    ChildGuard::new("plant-emulator", child)
+    ChildGuard::new("tidebench-plant", child)
 }
 
 fn controller(sc: &Path, port: u16, prefix: &str) -> ChildGuard {
@@ -79,7 +79,7 @@ fn controller(sc: &Path, port: u16, prefix: &str) -> ChildGuard {
         .stderr(Stdio::inherit())
         .spawn()
         .unwrap();
-    ChildGuard::new("controller", child)
+    ChildGuard::new("tidebench-controller", child)
 }
 
 type Statuses =
