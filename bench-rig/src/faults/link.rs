@@ -3,11 +3,11 @@
 //! transport (in process, Zenoh).
 //!
 //! Model, per control period k (lockstep, whole periods):
-//! - Every frame sent at k gets an arrival period `k + delay + U{0..=jitter}` from the faults active
-//!   at k (drop: no arrival; reorder: one period later and after that period's on-time frames;
-//!   duplicate: a second copy right after the first; stale: the frame sent `age` periods ago is
-//!   sent again instead of this one; frozen: the payload stays what it was when the fault began,
-//!   the sequence number still counts up).
+//! - Every frame sent at k gets an arrival period `k + delay + U{0..=jitter}` from the faults
+//!   active at k (drop: no arrival; reorder: one period later and after that period's on-time
+//!   frames; duplicate: a second copy right after the first; stale: the frame sent `age`
+//!   periods ago is sent again instead of this one; frozen: the payload stays what it was when
+//!   the fault began, the sequence number still counts up).
 //! - At period k the frames arriving at k are handed to the receiver in arrival order. The
 //!   receiver keeps the rule of the wire (`wire::SeqTracker`): only a frame newer than the newest
 //!   it took is used; a duplicate, reordered or stale one is rejected and counted. On a Zenoh link
@@ -96,9 +96,12 @@ pub struct LinkCounters {
     /// Frames lost on the way (drop; a stale replay's displaced frame; a frame still in flight
     /// when its ring slot was reused).
     pub samples_lost: u64,
+    /// Commands lost on the way back, for the same reasons.
     pub commands_lost: u64,
     /// Frames the receiver rejected by sequence number (duplicate, reordered, stale).
     pub samples_rejected: u64,
+    /// Commands the plant side rejected by sequence number (a duplicate, reordered or stale
+    /// answer).
     pub commands_rejected: u64,
     /// Samples outside `[faults] valid_level_*_cm`, handed on as NaN.
     pub samples_implausible: u64,
@@ -125,6 +128,7 @@ pub struct FaultyController<C: ControllerLink> {
     valid_max_cm: f64,
     active: u32,
     effect: u32,
+    /// What the layer counted so far (copied into the run's `FaultReport::link`).
     pub counters: LinkCounters,
 }
 

@@ -74,7 +74,7 @@ pub fn compile_all(sc: &Scenario, plant: &Plant) -> Result<Vec<Fault>, ScenarioE
 }
 
 /// Wraps a run's two links in the fault layer for this scenario (the same call for every
-/// transport: the plant-emulator binary wraps its Zenoh controller link with it).
+/// transport: the `tidebench-plant` binary wraps its Zenoh controller link with it).
 pub fn wrap<P: crate::transport::PlantLink, C: crate::transport::ControllerLink>(
     sc: &Scenario,
     plant: &Plant,
@@ -128,22 +128,33 @@ pub fn travel_index(plant: &Plant) -> Option<usize> {
 /// How often one fault was on and acted, from the recorded masks.
 #[derive(Clone, Debug, Serialize)]
 pub struct FaultCount {
+    /// Position of the `[[fault]]` table, 0 first (its bit in the masks).
     pub index: usize,
+    /// `kind on target`, e.g. `drop on plant_to_controller`.
     pub label: String,
+    /// Start of the window as written \[s\].
     pub start_s: f64,
+    /// End of the window as written \[s\].
     pub end_s: f64,
+    /// Periods with the fault's `fault_active` bit set: its window open (for a pump trip, also
+    /// while the pump ramps back).
     pub active_periods: u64,
+    /// Periods with its `fault_effect` bit set: it changed something (a frame, a reading, the
+    /// drive, the pump flow).
     pub effect_periods: u64,
 }
 
 /// A run's fault record (summary.json `faults`).
 #[derive(Clone, Debug, Serialize)]
 pub struct FaultReport {
+    /// Every fault of the scenario, in `[[fault]]` order.
     pub faults: Vec<FaultCount>,
     /// Periods whose applied command came from a non-finite value.
     pub nan_commands: u64,
-    /// Range of the true crest travel over the run, mm.
+    /// Lowest true crest travel over the run, mm (+infinity when the plant has no crest-travel
+    /// truth channel; then `weir_within_travel` cannot fail).
     pub travel_min_mm: f64,
+    /// Highest true crest travel over the run, mm (-infinity without that channel).
     pub travel_max_mm: f64,
     /// Longest time, in periods, from the start of a stretch of corrupted controlled readings to
     /// the last change of the command inside it (0: held from the first corrupted period on).
@@ -151,6 +162,7 @@ pub struct FaultReport {
     /// Counters of the fault layer itself (in-process runs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub link: Option<LinkCounters>,
+    /// Counters of the sensor and actuator layer (in-process runs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub actuator: Option<ActuatorCounters>,
 }
@@ -171,6 +183,9 @@ pub struct FaultTally {
 }
 
 impl FaultTally {
+    /// A tally for the compiled `faults` of `sc` on `plant`: it watches the corrupting faults
+    /// (nan, dropout, out_of_range) on the scenario's controlled sensor for
+    /// `safe_state_within_periods`, and the plant's crest-travel truth channel.
     pub fn new(sc: &Scenario, plant: &Plant, faults: Vec<Fault>) -> FaultTally {
         let y = plant
             .sensors()
@@ -199,6 +214,7 @@ impl FaultTally {
         }
     }
 
+    /// Counts one period from its masks, its command and its truth channels.
     pub fn row(&mut self, row: &crate::row::Row<'_>) {
         for (i, f) in self.faults.iter().enumerate() {
             self.active[i] += (row.fault_active & f.bit() != 0) as u64;
@@ -222,6 +238,8 @@ impl FaultTally {
         self.prev_u = Some(u);
     }
 
+    /// The report of the rows so far; the layer's own counters (`link`, `actuator`) are left
+    /// to the caller, which owns the decorators.
     pub fn finish(self) -> FaultReport {
         FaultReport {
             faults: self

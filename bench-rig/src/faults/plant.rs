@@ -57,6 +57,7 @@ pub struct FaultyPlant<P: PlantLink> {
     last_drive: i64,
     active: u32,
     effect: u32,
+    /// What the layer counted so far (copied into the run's `FaultReport::actuator`).
     pub counters: ActuatorCounters,
 }
 

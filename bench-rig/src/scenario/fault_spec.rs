@@ -11,7 +11,7 @@ pub const MAX_FAULTS: usize = 32;
 /// the preallocated in-flight rings).
 pub const MAX_LINK_PERIODS: u64 = 256;
 
-/// One `[[fault]]` table. Which parameters a kind takes is checked by [`validate`].
+/// One `[[fault]]` table. Which parameters a kind takes is checked by [`compile`].
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FaultSpec {
@@ -74,8 +74,10 @@ pub struct FaultSettings {
     /// Unset: only non-finite samples are rejected.
     #[serde(default)]
     pub valid_level_min_cm: Option<f64>,
+    /// Upper end of the plausible range, cm (unset: no upper bound).
     #[serde(default)]
     pub valid_level_max_cm: Option<f64>,
+    /// `[faults.must_hold]`: the invariants gated by `tidebench check`.
     #[serde(default)]
     pub must_hold: MustHold,
 }
@@ -93,8 +95,10 @@ pub struct MustHold {
     /// drive's whole travel).
     #[serde(default)]
     pub weir_within_travel: bool,
+    /// Lower end of the allowed crest travel, mm (default: the drive's lower travel limit).
     #[serde(default)]
     pub weir_travel_min_mm: Option<f64>,
+    /// Upper end of the allowed crest travel, mm (default: the drive's upper travel limit).
     #[serde(default)]
     pub weir_travel_max_mm: Option<f64>,
     /// While a fault corrupts the controlled reading (nan, dropout, out_of_range on the
@@ -120,26 +124,97 @@ pub enum Direction {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum FaultKind {
     // Link.
-    Delay { periods: u64 },
-    Jitter { max_periods: u64 },
-    Drop { probability: f64 },
-    Duplicate { probability: f64 },
-    Reorder { probability: f64 },
-    Stale { probability: f64, age_periods: u64 },
+    /// `delay`: every frame sent in the window arrives `periods` periods later.
+    Delay {
+        /// Extra delay, `round(delay_s / h)`, 1 to [`MAX_LINK_PERIODS`] periods.
+        periods: u64,
+    },
+    /// `jitter`: every frame sent in the window arrives 0 to `max_periods` periods later
+    /// (uniform per frame).
+    Jitter {
+        /// Largest extra delay, `round(jitter_s / h)`, 1 to [`MAX_LINK_PERIODS`] periods.
+        max_periods: u64,
+    },
+    /// `drop`: a frame is lost.
+    Drop {
+        /// Chance per frame, in [0, 1].
+        probability: f64,
+    },
+    /// `duplicate`: a frame arrives twice; the receiver rejects the copy by sequence number.
+    Duplicate {
+        /// Chance per frame, in [0, 1].
+        probability: f64,
+    },
+    /// `reorder`: a frame arrives one period late, after that period's frame, and is rejected
+    /// as older.
+    Reorder {
+        /// Chance per frame, in [0, 1].
+        probability: f64,
+    },
+    /// `stale`: the frame sent `age_periods` ago is sent again in place of this one (which is
+    /// lost) and rejected as stale.
+    Stale {
+        /// Chance per frame, in [0, 1].
+        probability: f64,
+        /// Age of the replayed frame, `round(age_s / h)`, 1 to [`MAX_LINK_PERIODS`] periods.
+        age_periods: u64,
+    },
+    /// `frozen`: the payload stays what it was when the window opened; the sequence number
+    /// counts on, so the receiver takes it as new.
     Frozen,
     // Sensor.
+    /// `stuck`: the probe reads what it read in the window's first period.
     Stuck,
-    Bias { bias_cm: f64 },
-    Spike { probability: f64, amplitude_cm: f64 },
-    NoiseBurst { sigma_cm: f64 },
-    Dropout { probability: f64 },
-    OutOfRange { value_cm: f64 },
+    /// `bias`: an offset on the reading.
+    Bias {
+        /// Added to every reading in the window, cm (any finite value).
+        bias_cm: f64,
+    },
+    /// `spike`: now and then the reading jumps by a fixed amount, either way.
+    Spike {
+        /// Chance per period, in [0, 1].
+        probability: f64,
+        /// Size of a spike, cm (> 0); the sign is drawn per spike.
+        amplitude_cm: f64,
+    },
+    /// `noise_burst`: extra white Gaussian noise on the reading.
+    NoiseBurst {
+        /// Its standard deviation, cm (> 0).
+        sigma_cm: f64,
+    },
+    /// `dropout`: now and then the reading is missing (NaN).
+    Dropout {
+        /// Chance per period, in [0, 1].
+        probability: f64,
+    },
+    /// `out_of_range`: the probe reads a fixed value.
+    OutOfRange {
+        /// The reading in the window, cm (any finite value; outside `[faults]
+        /// valid_level_*_cm` the controller rejects it).
+        value_cm: f64,
+    },
+    /// `nan`: the probe reads NaN.
     Nan,
     // Actuator and plant.
+    /// `stall`: the rotor stops where it is when the window opens; every step commanded in the
+    /// window is lost for good (the stepper is open loop).
     Stall,
-    MissedSteps { steps_per_period: i64 },
-    EndStop { steps: i64 },
-    PumpTrip { restart_ramp_periods: u64 },
+    /// `missed_steps`: while the command moves, some of each period's steps are lost for good.
+    MissedSteps {
+        /// Most steps lost per period (> 0), never more than the period's move.
+        steps_per_period: i64,
+    },
+    /// `end_stop`: a spurious end stop the crest cannot pass, from the side it is on when the
+    /// window opens.
+    EndStop {
+        /// Its position \[steps\].
+        steps: i64,
+    },
+    /// `pump_trip`: no pump flow in the window, then a linear ramp back to rated flow.
+    PumpTrip {
+        /// Length of the ramp, `round(restart_ramp_s / h)` periods (0: back at once).
+        restart_ramp_periods: u64,
+    },
 }
 
 impl FaultKind {
@@ -178,27 +253,37 @@ impl FaultKind {
 /// What a fault acts on.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Target {
+    /// One direction of the plant/controller link (link kinds).
     Link(Direction),
     /// Index of the sensor in the model's order, and its name.
     Sensor(usize, String),
+    /// The weir drive, between the command and the stepper (stall, missed_steps, end_stop).
     Drive,
+    /// The pump (pump_trip).
     Pump,
 }
 
 /// One compiled fault: active in periods `start_k <= k < end_k`; bit `index` in the masks.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Fault {
+    /// Position of the `[[fault]]` table in the scenario, 0 first (< [`MAX_FAULTS`]).
     pub index: usize,
+    /// What the fault does, its parameters in control periods and native units.
     pub kind: FaultKind,
+    /// What it acts on.
     pub target: Target,
+    /// First period of the window, `round(start_s / h)`.
     pub start_k: u64,
+    /// First period after the window, `round(end_s / h)`, at least `start_k + 1`.
     pub end_k: u64,
     /// The window as written, s (for tables).
     pub start_s: f64,
+    /// End of the window as written (or `start_s + duration_s`), s.
     pub end_s: f64,
 }
 
 impl Fault {
+    /// Whether period `k` is inside the window, `start_k <= k < end_k`.
     #[inline]
     pub fn active(&self, k: u64) -> bool {
         self.start_k <= k && k < self.end_k
@@ -214,6 +299,8 @@ impl Fault {
             _ => self.active(k),
         }
     }
+    /// The fault's bit in the recording's `fault_active` and `fault_effect` masks,
+    /// `1 << index`.
     #[inline]
     pub fn bit(&self) -> u32 {
         1 << self.index
@@ -235,7 +322,10 @@ impl Fault {
 /// it into file:line:col).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpecError {
+    /// Byte offset in the scenario text of the offending value (of the table's `kind` for a
+    /// missing parameter, of its `start_s` for a missing window end).
     pub offset: usize,
+    /// The field, what was expected and what was found.
     pub message: String,
 }
 

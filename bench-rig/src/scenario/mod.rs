@@ -13,17 +13,27 @@ use toml::Spanned;
 /// A scenario file that could not be used. Display: `file:line:col: field `x`: message`.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
+    /// The scenario file could not be read.
     #[error("{path}: cannot read scenario: {source}")]
     Io {
+        /// The file as given.
         path: String,
+        /// Why it could not be read.
         #[source]
         source: std::io::Error,
     },
+    /// The file is not a valid scenario: bad TOML, an unknown field, a value out of its range,
+    /// a missing or superfluous gain, a name that does not resolve (model file, sensor,
+    /// controller, gauge record), a fault that does not compile.
     #[error("{path}:{line}:{col}: {message}")]
     Invalid {
+        /// The file as given.
         path: String,
+        /// 1-based line of the offending value (of its table, or 1 for a whole-file problem).
         line: usize,
+        /// 1-based column on that line.
         col: usize,
+        /// The field, what was expected and what was found.
         message: String,
     },
 }
@@ -32,12 +42,17 @@ pub enum ScenarioError {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
+    /// `[scenario]`: name, model, run length, control period, seed, controlled sensor.
     pub scenario: Header,
+    /// `[reference]`: the level the controllers track.
     pub reference: ReferenceSpec,
+    /// `[limits]`: narrower actuator limits than the drive's own, if any.
     #[serde(default)]
     pub limits: Option<LimitsSpec>,
+    /// The `[[controller]]` tables, in file order (at least one; names unique).
     #[serde(rename = "controller")]
     pub controllers: Vec<ControllerSpec>,
+    /// The `[[compare]]` tables: ratios between two controllers' metrics that must hold.
     #[serde(default, rename = "compare")]
     pub comparisons: Vec<Comparison>,
     /// Plant variations and seeds for `tidebench sweep`.
@@ -62,8 +77,11 @@ pub struct ScenarioFile {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantSpec {
+    /// Sensor name -> pure transport delay of its readings \[s\] (>= 0), as
+    /// `Plant::with_sensor_delay`.
     #[serde(default)]
     pub sensor_delay_s: std::collections::BTreeMap<String, f64>,
+    /// The `[[plant.scale]]` entries, applied in file order after the delays.
     #[serde(default)]
     pub scale: Vec<PlantScale>,
 }
@@ -72,8 +90,12 @@ pub struct PlantSpec {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlantScale {
+    /// The model's component (`weir`, `inlet`, `pump`, `drive`, a sensor name, ...).
     pub component: String,
+    /// The parameter of that component, as the model file names it (e.g.
+    /// `discharge_coefficient`, `area_m2`, `noise_sigma_cm`).
     pub field: String,
+    /// The factor the parameter is multiplied by (finite, > 0; 1.3 is +30 %).
     pub factor: f64,
 }
 
@@ -83,11 +105,16 @@ pub struct PlantScale {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepSpec {
+    /// Number of runs, 1 to [`MAX_SWEEP_RUNS`].
     pub runs: u64,
+    /// Seed of the factor draws (default 0). Not the noise seed: run i's sensor noise is seeded
+    /// with the scenario's `seed` + i.
     #[serde(default)]
     pub seed: u64,
+    /// The `[[sweep.parameter]]` tables: the parameters varied, each with its own factor per run.
     #[serde(default, rename = "parameter")]
     pub parameters: Vec<SweepParameter>,
+    /// The `[[sweep.gate]]` tables: what the quantiles of the runs' metrics must not exceed.
     #[serde(default, rename = "gate")]
     pub gates: Vec<SweepGate>,
 }
@@ -96,9 +123,13 @@ pub struct SweepSpec {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepParameter {
+    /// The model's component, as in [`PlantScale::component`].
     pub component: String,
+    /// Its parameter, as in [`PlantScale::field`].
     pub field: String,
+    /// Smallest factor drawn (> 0).
     pub min_factor: f64,
+    /// Largest factor drawn (> `min_factor`).
     pub max_factor: f64,
 }
 
@@ -106,9 +137,14 @@ pub struct SweepParameter {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepGate {
+    /// Name of a controller of the scenario.
     pub controller: String,
+    /// `itse_cm2_s2`, `max_abs_error_after_transient_cm`, `rms_error_after_transient_cm` or
+    /// `tv_u_steps` (checked when the sweep is merged).
     pub metric: String,
+    /// The quantile gated, in (0, 1] (nearest rank over the runs; 1 is the worst run).
     pub quantile: f64,
+    /// The largest value that passes, in the metric's unit.
     pub max: f64,
 }
 
@@ -116,32 +152,46 @@ pub struct SweepGate {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Header {
+    /// Names the run and its output folder.
     pub name: String,
+    /// Free text, carried into summary.json.
     #[serde(default)]
     pub description: String,
     /// Model file, relative to the scenario file.
     pub model: Spanned<String>,
+    /// The stepper model (default `reduced`; `--fidelity` overrides it).
     #[serde(default)]
     pub fidelity: FidelitySpec,
+    /// Run length \[s\]: positive, at most [`MAX_PERIODS`] control periods. ITSE grows with its
+    /// square, so every summary states it.
     pub duration_s: Spanned<f64>,
+    /// Control period h \[s\]: positive and not longer than `duration_s`.
     pub control_period_s: Spanned<f64>,
+    /// Seed of the sensor noise and of the fault layer's random streams (default 0): the same
+    /// seed gives a bit-identical recording.
     #[serde(default)]
     pub seed: u64,
     /// The run starts at rest at this level (default: the reference's value at t = 0).
     #[serde(default)]
     pub initial_level_cm: Option<Spanned<f64>>,
-    /// Start of the window for "after transient" metrics.
+    /// Start of the window for "after transient" metrics \[s\], in [0, `duration_s`)
+    /// (default 0).
     #[serde(default)]
     pub transient_s: Option<Spanned<f64>>,
     /// Name of the model's sensor that measures the controlled level.
     pub controlled_sensor: Spanned<String>,
 }
 
+/// `fidelity`: which stepper model drives the weir.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum FidelitySpec {
+    /// `reduced` (the default): the rotor follows the pulse count (a trapezoidal profile at
+    /// the drive's step-rate and acceleration limits), no motor electrics.
     #[default]
     Reduced,
+    /// `full`: the hybrid stepper and its microstepping driver of the paper's eq. (1) (phase
+    /// currents, back EMF, detent torque).
     Full,
 }
 
@@ -149,27 +199,46 @@ pub enum FidelitySpec {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum ReferenceSpec {
+    /// `mean + a sin(2 pi t / T + phase)`; the paper's test (section 6.1) is a = 0.75 cm,
+    /// T = 480 s.
     Sinusoid {
+        /// Mean level \[cm\].
         mean_cm: f64,
+        /// Amplitude a \[cm\] (half the peak-to-peak range).
         amplitude_cm: f64,
+        /// Period T \[s\].
         period_s: f64,
+        /// Phase at t = 0 \[deg\] (default 0: the reference starts at the mean, rising).
         #[serde(default)]
         phase_deg: f64,
     },
     /// M2 + M4: psi_deg 90 flood dominated, 270 ebb dominated.
     Tide {
+        /// Mid-range level (max + min)/2 \[cm\] (with an overtide, not the time average).
         mean_cm: f64,
+        /// Peak-to-peak range \[cm\]; the M2 amplitude a2 is rescaled to give it.
         range_cm: f64,
+        /// M2 period \[s\] (M4 has half of it).
         period_s: f64,
+        /// Amplitude ratio a4/a2 (>= 0; 0.05 to 0.2 spans realistic to strongly asymmetric lab
+        /// forcing).
         ratio_a4_a2: f64,
+        /// Relative phase psi = 2 th2 - th4 \[deg\].
         psi_deg: f64,
     },
+    /// A symmetric triangular wave between mean - a and mean + a (the shape of the paper's
+    /// electro-mechanical calibration test); it starts at the mean, rising.
     Triangle {
+        /// Mean level \[cm\].
         mean_cm: f64,
+        /// Amplitude a \[cm\] (half the peak-to-peak range).
         amplitude_cm: f64,
+        /// Period \[s\].
         period_s: f64,
     },
+    /// A constant set point (derivative zero).
     Constant {
+        /// The level \[cm\].
         level_cm: f64,
     },
     /// A real tide-gauge record (CSV), de-meaned, time-compressed and scaled into the flume:
@@ -180,18 +249,24 @@ pub enum ReferenceSpec {
     Gauge {
         /// CSV file, relative to the scenario file.
         file: String,
+        /// Column of the record's time \[h\] (default `t_hours`).
         #[serde(default = "default_gauge_time")]
         time_column: String,
+        /// Column of the record's water level \[m\] (default `water_level_m`).
         #[serde(default = "default_gauge_level")]
         level_column: String,
         /// Rows whose `inferred_flag` column is 1 (gap-filled by the agency) are left out.
         #[serde(default = "default_true")]
         skip_inferred: bool,
+        /// Start of the window in the record's time \[h\]; it becomes flume time 0.
         start_h: f64,
+        /// Length of the window in the record's time \[h\] (> 0).
         duration_h: f64,
         /// Record seconds per flume second (M2's 12.42 h into 8 min: 93.15).
         compression: f64,
+        /// Mean level of the window's points in the flume \[cm\].
         mean_cm: f64,
+        /// Range (max - min) of the window's points in the flume \[cm\] (> 0).
         range_cm: f64,
         /// The processed (t_s, y_cm) points, filled when the scenario is loaded.
         #[serde(skip)]
@@ -275,8 +350,11 @@ fn gauge_points(
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LimitsSpec {
+    /// Lowest command \[steps\]; only raises the drive's own lower travel limit.
     pub min_steps: Option<i64>,
+    /// Highest command \[steps\]; only lowers the drive's own upper travel limit.
     pub max_steps: Option<i64>,
+    /// Largest command rate \[steps/s\]; only lowers the drive's own top step rate.
     pub max_rate_steps_per_s: Option<f64>,
 }
 
@@ -284,6 +362,7 @@ pub struct LimitsSpec {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
+    /// Unique in the scenario; names the recording file (`recording-<slug>.csv`).
     pub name: String,
     /// `pi`, `ip`, `ipi`, `ipd`, `ipid` or `ipi-delay` (the delay-aware i-PI).
     pub kind: Spanned<String>,
@@ -295,19 +374,28 @@ pub struct ControllerSpec {
     /// `tidebench tune` writes the measured input gain b = K/tau).
     #[serde(default)]
     pub predictor_gain_cm_per_s_step: Option<Spanned<f64>>,
+    /// Proportional gain \[steps/cm\]: the PI's kp, or KP of a model-free law. Every kind needs
+    /// it (> 0).
     #[serde(default)]
     pub kp_steps_per_cm: Option<Spanned<f64>>,
+    /// Integral time TI = KP/KI \[s\] (> 0): `pi`, `ipi`, `ipid` and `ipi-delay` need it, the
+    /// others refuse it.
     #[serde(default)]
     pub ti_s: Option<Spanned<f64>>,
+    /// Derivative time TD = KD/KP \[s\] (> 0): `ipd` and `ipid` need it, the others refuse it.
     #[serde(default)]
     pub td_s: Option<Spanned<f64>>,
+    /// alpha of the ultra-local model dy/dt = F + alpha u [cm s^-1 step^-1] (> 0): the
+    /// model-free kinds need it, `pi` refuses it.
     #[serde(default)]
     pub alpha_cm_per_s_step: Option<Spanned<f64>>,
+    /// The estimator of dy/dt: the model-free kinds need one, `pi` refuses it.
     #[serde(default)]
     pub derivative: Option<DerivativeSpec>,
     /// The paper's ITSE for this case, printed beside ours.
     #[serde(default)]
     pub paper_itse_cm2_s2: Option<f64>,
+    /// `[controller.thresholds]`: what this controller's run must keep.
     #[serde(default)]
     pub thresholds: Thresholds,
 }
@@ -315,10 +403,15 @@ pub struct ControllerSpec {
 /// The control law kinds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LawKind {
+    /// `pi`: the position-form PI, u = u0 + kp (e + I/ti) with back-calculation anti-windup.
     Pi,
+    /// `ip`: the i-P, model-free compensation plus KP e.
     Ip,
+    /// `ipi`: the i-PI of the paper, model-free compensation plus KP (e + I/TI).
     Ipi,
+    /// `ipd`: the i-PD, model-free compensation plus KP (e + TD de/dt).
     Ipd,
+    /// `ipid`: the i-PID, model-free compensation plus KP (e + I/TI + TD de/dt).
     Ipid,
     /// The delay-aware i-PI (controller::delay_aware).
     IpiDelay,
@@ -368,20 +461,31 @@ impl ControllerSpec {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum DerivativeSpec {
+    /// `kind = "levant"`: Levant's robust exact differentiator (super-twisting), exact for
+    /// signals with |d^2 y/dt^2| <= L.
     Levant {
+        /// The Lipschitz constant L of dy/dt \[cm/s^2\] (> 0).
         l_cm_per_s2: f64,
+        /// How the differentiator is discretised (default `implicit`).
         #[serde(default)]
         discretisation: DiscretisationSpec,
     },
+    /// `kind = "algebraic"`: the algebraic estimator of Mboup, Join and Fliess over a sliding
+    /// window (2 samples: the backward difference).
     Algebraic {
+        /// Samples in the window, 2 to 64.
         window_samples: usize,
     },
 }
 
+/// `discretisation` of a Levant differentiator.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum DiscretisationSpec {
+    /// `explicit`: forward Euler at the control period; chatters with an amplitude of order
+    /// L h.
     Explicit,
+    /// `implicit` (the default): backward Euler of the set-valued sign, chattering-free.
     #[default]
     Implicit,
 }
@@ -390,9 +494,15 @@ pub enum DiscretisationSpec {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Thresholds {
+    /// Largest ITSE = sum t_k e_k^2 h over the whole run \[cm^2 s^2\], e = yr - y measured
+    /// (verdict `itse_cm2_s2`).
     pub itse_max_cm2_s2: Option<f64>,
+    /// Largest |yr - y| from `transient_s` on \[cm\].
     pub max_abs_error_after_transient_cm: Option<f64>,
+    /// Largest RMS of yr - y from `transient_s` on \[cm\].
     pub rms_error_after_transient_cm: Option<f64>,
+    /// Largest total variation of the command, sum |u_k - u_(k-1)| \[steps\] (verdict
+    /// `tv_u_steps`).
     pub tv_u_max_steps: Option<f64>,
     /// When true, the run must finish with a healthy plant (default true).
     pub must_complete: Option<bool>,
@@ -404,18 +514,27 @@ pub struct Thresholds {
 pub struct Comparison {
     /// Metric name as in summary.json, e.g. "itse_cm2_s2".
     pub metric: String,
+    /// Name of the controller whose metric is the numerator.
     pub numerator: String,
+    /// Name of the controller whose metric is the denominator.
     pub denominator: String,
+    /// `tidebench check` fails when numerator / denominator is below this (or is not a number:
+    /// a denominator <= 0 or a metric missing).
     pub min_ratio: f64,
 }
 
 /// A parsed and validated scenario with paths resolved.
 #[derive(Debug, Clone)]
 pub struct Scenario {
+    /// The scenario file as given (`embedded:scenarios/paper-sinusoid.toml` for the built-in
+    /// default); relative paths inside it resolve against its folder.
     pub path: PathBuf,
     /// Where the model came from (a path, or `embedded:` for the built-in default).
     pub model_origin: String,
+    /// The model file's text as read when the scenario was loaded (its digest is the run's
+    /// `model_digest`).
     pub model_text: String,
+    /// The parsed and validated tables.
     pub file: ScenarioFile,
     /// The file's text, kept for the run's provenance.
     pub text: String,
@@ -469,6 +588,7 @@ impl Scenario {
         }
     }
 
+    /// Start of the "after transient" window \[s\]: `transient_s`, or 0 when unset.
     pub fn transient_s(&self) -> f64 {
         self.file
             .scenario
