@@ -16,8 +16,13 @@ use wire::{Seconds, Steps};
 /// estimator's fixed window inline; boxing it would allocate, which the loop must not.
 #[allow(clippy::large_enum_variant)]
 pub enum AnyController {
+    /// `kind = "pi"`: the position-form PI with back-calculation anti-windup.
     Pi(Pi),
+    /// `ip`, `ipi`, `ipd`, `ipid`: the intelligent controllers on the ultra-local model
+    /// dy/dt = F + alpha u (Fliess and Join), F estimated against the command actually applied.
     ModelFree(ModelFree),
+    /// `ipi-delay`: the i-PI with F estimated against the command `delay_samples` periods back
+    /// and the ultra-local model as a Smith predictor.
     DelayAware(DelayAwareIpi),
 }
 
@@ -127,10 +132,16 @@ pub fn build_controller(
 
 /// Any reference a scenario can name.
 pub enum AnyReference {
+    /// `kind = "sinusoid"`: mean + a sin(2 pi t / T + phase).
     Sinusoid(Sinusoid),
+    /// `kind = "tide"`: M2 plus its M4 overtide, scaled to the requested range and mid-range.
     Tide(M2M4Tide),
+    /// `kind = "triangle"`: the symmetric triangular wave.
     Triangle(Triangle),
+    /// `kind = "constant"`: a set point.
     Constant(Constant),
+    /// `kind = "gauge"`: the natural cubic spline through a tide-gauge record's processed
+    /// points.
     Gauge(NaturalSpline),
 }
 

@@ -6,9 +6,10 @@
 //! [`column_name`]), `health`; a scenario with `[[fault]]` tables adds `fault_active` and
 //! `fault_effect` (bit i: fault i's window is on / fault i acted this period; see
 //! `crate::faults`), a fault-free one does not; and optionally one text column of flags
-//! ([`FlagColumn`], e.g. the plant emulator's `watchdog`). Floats are written in the shortest form that round-trips
-//! (ryu; `NaN`, `inf`), so a recording read back gives the same bits and two runs can be compared
-//! byte for byte. The digest is FNV-1a over the bytes of every data row (not the end marker).
+//! ([`FlagColumn`], e.g. the plant emulator's `watchdog`). Floats are written in the shortest
+//! form that round-trips (ryu; `NaN`, `inf`), so a recording read back gives the same bits and
+//! two runs can be compared byte for byte. The digest is FNV-1a over the bytes of every data
+//! row (not the end marker).
 //!
 //! Formatting and I/O are off the control loop: the loop copies each row's numbers into a
 //! preallocated block; full blocks go to a writer thread and come back empty, so the loop neither
@@ -80,7 +81,9 @@ pub fn check_writable(dir: &Path) -> std::io::Result<()> {
 /// (an unknown code as `?`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FlagColumn {
+    /// The column's header, e.g. `watchdog`.
     pub name: &'static str,
+    /// The text of each code, indexed by the code (e.g. `live`, `held`, `tripped`).
     pub labels: &'static [&'static str],
 }
 

@@ -22,6 +22,10 @@ use wire::Seconds;
 /// Why a replay could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
+    /// The inputs do not make a replay: no summary.json beside the recording or no controller
+    /// in it that wrote this file, a scenario that does not load, a model whose digest is not
+    /// the run's, a missing column, an unknown or absent gain in `--set`. The message says
+    /// which.
     #[error("{0}")]
     Input(String),
 }
@@ -29,21 +33,32 @@ pub enum ReplayError {
 /// Where the replayed commands first left the recorded ones.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Divergence {
+    /// Row of the recording, 0 first (the period number of a recording from its start).
     pub k: u64,
+    /// The row's `t_s` \[s\].
     pub t_s: f64,
+    /// The command the run applied, `u_steps`.
     pub recorded_steps: i64,
+    /// The command the replayed controller gives.
     pub replayed_steps: i64,
 }
 
 /// The outcome of a replay.
 #[derive(Clone, Debug, Serialize)]
 pub struct ReplayReport {
+    /// The recording replayed.
     pub recording: String,
+    /// The scenario file the controller was rebuilt from.
     pub scenario: String,
+    /// The controller's name.
     pub controller: String,
+    /// Rows replayed.
     pub rows: u64,
+    /// The largest difference \[steps\] that is not a divergence.
     pub tolerance_steps: i64,
+    /// Largest |replayed - recorded| over all rows \[steps\].
     pub max_abs_diff_steps: i64,
+    /// The first row differing by more than `tolerance_steps` (None: the replay matches).
     pub first_divergence: Option<Divergence>,
 }
 

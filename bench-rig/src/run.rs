@@ -25,11 +25,17 @@ use wire::{Seconds, Steps};
 /// Why a run could not be made at all (as opposed to a run that ended early, which is data).
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
+    /// The scenario and the plant do not make a run: a controlled sensor the model lacks, a
+    /// reference or controller that cannot be built, no equilibrium at the initial level, a
+    /// fault that does not compile. The message names the scenario file.
     #[error("{0}")]
     Setup(String),
+    /// The recording could not be created or written (an unwritable folder, a full disk).
     #[error("recording {path}: {source}")]
     Recording {
+        /// The recording file.
         path: String,
+        /// The writer's own error.
         #[source]
         source: std::io::Error,
     },
@@ -42,26 +48,41 @@ pub enum Outcome {
     /// Every period was run.
     Completed,
     /// The plant reported a non-finite or out-of-range state; the run stopped there.
-    PlantUnhealthy { t_s: f64, detail: String },
+    PlantUnhealthy {
+        /// End of the period in which the plant became unhealthy, (k + 1) h \[s\].
+        t_s: f64,
+        /// The plant's health report, e.g. which quantity left its range and its value.
+        detail: String,
+    },
     /// The link to the controller failed.
-    LinkFailed { t_s: f64, detail: String },
+    LinkFailed {
+        /// Time of the sample that got no answer, k h \[s\].
+        t_s: f64,
+        /// The link's error (a timeout, a closed session).
+        detail: String,
+    },
 }
 
 /// Everything a run of one controller produced.
 #[derive(Clone, Debug, Serialize)]
 pub struct ControllerRun {
+    /// The controller's `name` in the scenario.
     pub name: String,
+    /// Its `kind` as the scenario spells it (`pi`, `ipi`, `ipi-delay`, ...).
     pub kind: String,
+    /// How the run ended.
     pub outcome: Outcome,
     /// Metrics on the measured error yr - y (what a lab computes from its log).
     pub metrics: TrackingMetrics,
     /// Metrics on the true error yr - y_true (noise-free level; emulator only).
     pub true_error_metrics: Option<TrackingMetrics>,
+    /// Wall-clock time the loop took \[s\], from the caller's [`WallClock`] (0 untimed).
     pub wall_time_s: f64,
-    /// Simulated seconds per wall-clock second.
+    /// Simulated seconds per wall-clock second (infinite when untimed).
     pub real_time_factor: f64,
     /// FNV-1a digest of every recorded value's bits: equal digests, identical recordings.
     pub digest: String,
+    /// File name of the recording in the run's folder, `recording-<slug>.csv`.
     pub recording: String,
     /// Periods in which the command hit a rate or position limit.
     pub saturated_periods: u64,
@@ -109,6 +130,8 @@ pub fn true_level_index(plant: &Plant, sensor: &str) -> Option<usize> {
 /// The clock seam: lockstep never waits; a real-time pacer (in the binaries, which own the wall
 /// clock) sleeps until period `k` is due.
 pub trait Pacer {
+    /// Returns when period `k` (0 first) is due: at once in lockstep, at its start on the wall
+    /// clock in real time.
     fn tick(&mut self, k: u64);
 }
 
@@ -123,7 +146,9 @@ impl Pacer for Lockstep {
 /// What the loop needs to know of a scenario besides the plant and the controller.
 #[derive(Clone, Copy, Debug)]
 pub struct LoopSpec {
+    /// Control period h.
     pub h: Seconds,
+    /// Periods to run: `duration_s / h`, rounded.
     pub periods: u64,
     /// Index of the controlled sensor in the model's sensor order.
     pub y_index: usize,
@@ -134,7 +159,10 @@ pub struct LoopSpec {
 /// Why the loop stopped early (or `Completed`), and how many periods it recorded.
 #[derive(Clone, Debug)]
 pub struct LoopEnd {
+    /// How the loop ended.
     pub outcome: Outcome,
+    /// Periods handed to the sink: all of them when completed; with an unhealthy plant, up to
+    /// and including the period that made it so; with a failed link, those before the failure.
     pub periods_run: u64,
 }
 
@@ -356,9 +384,13 @@ pub fn recording_file_name(controller_name: &str) -> String {
 
 /// Everything the loop needs from a scenario and its plant, checked.
 pub struct Prepared {
+    /// Period, run length, controlled sensor and bumpless start command.
     pub spec: LoopSpec,
+    /// The scenario's reference.
     pub reference: AnyReference,
+    /// The controller's actuator limits ([`limits_for`]).
     pub limits: ActuatorLimits,
+    /// The plant at rest at the initial level, its noise seeded with the scenario seed.
     pub state: PlantState,
 }
 

@@ -16,12 +16,20 @@ pub use crate::verdict::Verdict;
 /// A controller's part of summary.json.
 #[derive(Clone, Debug, Serialize)]
 pub struct ControllerSummary {
+    /// The run itself: outcome, metrics, digest, recording (flattened into the JSON object).
     #[serde(flatten)]
     pub run: ControllerRun,
+    /// The gains the scenario gives (`kp_steps_per_cm`, `ti_s`, `td_s`,
+    /// `alpha_cm_per_s_step`, `derivative`), those present only.
     pub parameters: serde_json::Value,
+    /// The paper's ITSE for this case \[cm^2 s^2\], from the scenario, printed beside ours.
     pub paper_itse_cm2_s2: Option<f64>,
+    /// Model-free controllers: their gains checked against the plant's identification.
     pub design_check: Option<DesignCheck>,
+    /// Every threshold the scenario sets for the controller, `completed` (unless
+    /// `must_complete = false`), and the `[faults.must_hold]` invariants.
     pub verdicts: Vec<Verdict>,
+    /// Every verdict passed (true when there is none).
     pub passed: bool,
 }
 
@@ -41,11 +49,18 @@ impl ControllerSummary {
 /// A `[[compare]]` result.
 #[derive(Clone, Debug, Serialize)]
 pub struct ComparisonResult {
+    /// The metric compared, as named in summary.json (e.g. `itse_cm2_s2`).
     pub metric: String,
+    /// The controller whose metric is the numerator.
     pub numerator: String,
+    /// The controller whose metric is the denominator.
     pub denominator: String,
+    /// numerator / denominator of the measured-error metric (NaN when the denominator is
+    /// not positive or the metric is not a number of summary.json).
     pub ratio: f64,
+    /// The smallest ratio that passes.
     pub min_ratio: f64,
+    /// `ratio >= min_ratio` (false for a NaN ratio).
     pub passed: bool,
 }
 
@@ -67,38 +82,61 @@ impl ComparisonResult {
 /// summary.json.
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
+    /// The workspace version (bench-rig's `CARGO_PKG_VERSION`) that made the run.
     pub tidebench_version: &'static str,
+    /// The scenario's `name`.
     pub scenario: String,
+    /// The scenario file as given (`embedded:...` for the built-in default).
     pub scenario_file: String,
+    /// The scenario's `description`.
     pub description: String,
+    /// The model's name, from the model file.
     pub model: String,
+    /// Where the model came from: its path, or `embedded:...`.
     pub model_file: String,
     /// FNV-1a of the model file's text: a replay refuses a recording from another model version.
     pub model_digest: String,
+    /// The stepper model the runs used, `reduced` or `full` (the scenario's, or `--fidelity`).
     pub fidelity: &'static str,
+    /// Control period h \[s\].
     pub control_period_s: f64,
+    /// The scenario's run length `duration_s` \[s\] (ITSE grows with its square).
     pub run_length_s: f64,
+    /// Start of the "after transient" window \[s\].
     pub transient_s: f64,
+    /// Noise seed of the runs.
     pub seed: u64,
     /// The open-loop step test on this plant behind the design checks.
     pub identification: Option<Identification>,
+    /// Every controller run, in scenario order.
     pub controllers: Vec<ControllerSummary>,
+    /// Every `[[compare]]` whose two controllers were run.
     pub comparisons: Vec<ComparisonResult>,
+    /// Every controller's verdicts and every comparison passed.
     pub passed: bool,
 }
 
 /// Failure to run a scenario at all.
 #[derive(Debug, thiserror::Error)]
 pub enum BenchError {
+    /// The model or the experiment on it failed: a model file that does not parse, a
+    /// `[plant]` change it refuses, a step test or tuning rule that cannot be made, a tuned
+    /// scenario that cannot be written. The message names the file where there is one.
     #[error("{0}")]
     Model(String),
+    /// The scenario is invalid against its model (e.g. a controlled sensor or a fault target
+    /// the model does not have).
     #[error(transparent)]
     Scenario(#[from] crate::scenario::ScenarioError),
+    /// A controller's run could not be made.
     #[error(transparent)]
     Run(#[from] RunError),
+    /// The output folder or summary.json could not be written.
     #[error("{path}: {source}")]
     Io {
+        /// The folder or file.
         path: String,
+        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
@@ -157,8 +195,8 @@ pub fn plant_for(sc: &Scenario, fidelity: Option<FidelitySpec>) -> Result<Plant,
     Ok(plant)
 }
 
-/// Identifies the scenario's plant at its operating level (the reference's mean) (reduced fidelity; the drive's fidelity
-/// does not change the hydraulic gain).
+/// Identifies the scenario's plant at its operating level (the reference's mean), at reduced
+/// fidelity (the drive's fidelity does not change the hydraulic gain).
 pub fn identify_plant(sc: &Scenario, plant: &Plant) -> Result<Identification, BenchError> {
     let sensor = sc.file.scenario.controlled_sensor.get_ref();
     let idx = plant

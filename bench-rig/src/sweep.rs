@@ -21,66 +21,99 @@ use wire::Seconds;
 /// One controller's figures in one run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunFigures {
+    /// The controller's name.
     pub controller: String,
+    /// Every period was run (the plant stayed healthy).
     pub completed: bool,
+    /// ITSE of the measured error over the periods run \[cm^2 s^2\].
     pub itse_cm2_s2: f64,
+    /// Largest |yr - y| from `transient_s` on \[cm\].
     pub max_abs_error_after_transient_cm: f64,
+    /// RMS of yr - y from `transient_s` on \[cm\].
     pub rms_error_after_transient_cm: f64,
+    /// Total variation of the command \[steps\].
     pub tv_u_steps: f64,
 }
 
 /// One run of the sweep.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SweepRun {
+    /// Run index, 0 to `runs - 1`: its factor stream and its seed offset.
     pub i: u64,
+    /// Its noise seed, the scenario's `seed` + i.
     pub seed: u64,
     /// The factor of each `[[sweep.parameter]]`, in their order.
     pub factors: Vec<f64>,
+    /// Every controller of the scenario, in file order, on this run's plant.
     pub controllers: Vec<RunFigures>,
 }
 
 /// A share of a sweep (or all of it).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SweepPart {
+    /// The scenario's `name` (a merge refuses shares of another).
     pub scenario: String,
+    /// Runs of the whole sweep.
     pub runs: u64,
     /// (K, N), 1-based K.
     pub partition: (u64, u64),
+    /// The varied parameters, `component.field`, in `[[sweep.parameter]]` order.
     pub parameters: Vec<String>,
+    /// This share's runs (i mod N = K - 1), by index.
     pub results: Vec<SweepRun>,
 }
 
 /// Quantiles of one metric of one controller.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Spread {
+    /// The controller's name.
     pub controller: String,
+    /// The metric, as named in [`RunFigures`].
     pub metric: String,
+    /// Median over the runs (nearest rank, non-finite values left out).
     pub p50: f64,
+    /// 95th percentile over the runs.
     pub p95: f64,
+    /// Worst run.
     pub max: f64,
+    /// Runs of this controller that completed.
     pub completed: u64,
 }
 
 /// A gate's verdict.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct GateVerdict {
+    /// The controller gated.
     pub controller: String,
+    /// The metric gated.
     pub metric: String,
+    /// The quantile gated, in (0, 1].
     pub quantile: f64,
+    /// That quantile of the metric over the runs (nearest rank; NaN when no run has a finite
+    /// value).
     pub value: f64,
+    /// The gate's limit.
     pub max: f64,
+    /// `value <= max` (false for a NaN value).
     pub passed: bool,
 }
 
 /// The sweep's summary: the same whether made at once or merged from shares.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SweepSummary {
+    /// The scenario's `name`.
     pub scenario: String,
+    /// Runs of the sweep.
     pub runs: u64,
+    /// The varied parameters, `component.field`.
     pub parameters: Vec<String>,
+    /// p50, p95 and max of every metric of every controller.
     pub spreads: Vec<Spread>,
+    /// Every `[[sweep.gate]]`'s verdict.
     pub gates: Vec<GateVerdict>,
+    /// Every gate passed (true without gates).
     pub passed: bool,
+    /// Every run, by index.
     pub results: Vec<SweepRun>,
 }
 

@@ -35,16 +35,33 @@ pub struct SensorFrame<'a> {
 pub struct CommandFrame {
     /// The sequence number of the sample this command answers.
     pub seq_echo: u64,
+    /// The controller's output for that sample: the command `u` the plant is to hold for the
+    /// period, with the law's diagnostics (raw value, saturation, sample validity, F and dy
+    /// estimates).
     pub output: ControlOutput,
 }
 
 /// A link failure: the loop stops and keeps what it recorded.
 #[derive(Debug, thiserror::Error)]
 pub enum LinkError {
+    /// No command answered the sample in time (a lockstep Zenoh link: the startup timeout for
+    /// the first sample, the command timeout for the others).
     #[error("no command for sample {seq} within {timeout_s} s")]
-    Timeout { seq: u64, timeout_s: f64 },
+    Timeout {
+        /// Sequence number of the unanswered sample.
+        seq: u64,
+        /// How long the link waited \[s\].
+        timeout_s: f64,
+    },
+    /// A command answered another sample than the one just sent.
     #[error("command answers sample {got}, expected {expected}")]
-    OutOfSequence { expected: u64, got: u64 },
+    OutOfSequence {
+        /// The sample the command should have answered.
+        expected: u64,
+        /// The sample it names.
+        got: u64,
+    },
+    /// The transport itself failed (a publish or receive error); the payload is its message.
     #[error("link closed: {0}")]
     Closed(String),
 }
@@ -121,6 +138,7 @@ impl<P: PlantLink + ?Sized> PlantLink for &mut P {
 
 /// A controller called directly, in this process.
 pub struct InProcessController<C: Controller> {
+    /// The control law, reset and updated directly by [`ControllerLink::exchange`].
     pub controller: C,
 }
 
@@ -143,7 +161,9 @@ impl<C: Controller> ControllerLink for InProcessController<C> {
 
 /// The plant emulator stepped directly, in this process. The caller owns the state.
 pub struct InProcessPlant<'a> {
+    /// The plant model (shared, immutable).
     pub plant: &'a Plant,
+    /// This run's plant state, integrated by [`PlantLink::apply`].
     pub state: PlantState,
 }
 
@@ -174,7 +194,7 @@ impl PlantLink for InProcessPlant<'_> {
 /// | offset | size | field |
 /// |---|---|---|
 /// | 0 | 1 | `b'R'` (row) or `b'E'` (end of run; the rest is UTF-8 JSON: outcome and link stats) |
-/// | 1 | 1 | version (1) |
+/// | 1 | 1 | version ([`VERSION`](record::VERSION)) |
 /// | 2 | 1 | number of sensors S |
 /// | 3 | 1 | number of truth channels T |
 /// | 4 | 8 | k (u64) |
@@ -193,8 +213,11 @@ pub mod record {
     use plant_emulator::Health;
     use wire::{Seconds, Steps};
 
+    /// Layout version of the record, byte 1 (2: the fault masks at bytes 118..126).
     pub const VERSION: u8 = 2;
+    /// Tag (byte 0) of a row record: one control period.
     pub const ROW: u8 = b'R';
+    /// Tag (byte 0) of the end-of-run record: the rest after the version byte is UTF-8 JSON.
     pub const END: u8 = b'E';
     const FIXED: usize = 126;
     const NAME: usize = 32;
@@ -207,19 +230,34 @@ pub mod record {
     /// Why a record could not be read.
     #[derive(Debug, thiserror::Error, PartialEq)]
     pub enum RecordError {
+        /// The record is not [`len`] bytes long for the model's channel counts.
         #[error("record of {got} bytes, expected {expected}")]
-        Length { got: usize, expected: usize },
+        Length {
+            /// Bytes received.
+            got: usize,
+            /// Bytes a row record of this model has.
+            expected: usize,
+        },
+        /// Another layout version (the payload) than [`VERSION`]: an emulator of another
+        /// release.
         #[error("record version {0}, expected {VERSION}")]
         Version(u8),
+        /// The record's channel counts (bytes 2 and 3) are not the model's: the emulator runs
+        /// another model.
         #[error(
             "record for {got_s} sensors and {got_t} truth channels, the model has {s} and {t}"
         )]
         Shape {
+            /// Sensors the record says it carries.
             got_s: usize,
+            /// Truth channels the record says it carries.
             got_t: usize,
+            /// Sensors of the model.
             s: usize,
+            /// Truth channels of the model.
             t: usize,
         },
+        /// Byte 0 (the payload; 0 for an empty record) is not [`ROW`].
         #[error("not a row record (tag {0})")]
         Tag(u8),
     }
@@ -270,14 +308,23 @@ pub mod record {
 
     /// A decoded row; `sensors` and `truth` are filled into the caller's buffers.
     pub struct DecodedRow {
+        /// Period number, 0 first ([`Row::k`]).
         pub k: u64,
+        /// Time of the period's sample \[s\] ([`Row::t`]).
         pub t: Seconds,
+        /// Reference level and exact derivative ([`Row::reference`]).
         pub reference: RefSample,
+        /// Measured controlled level \[cm\] ([`Row::y_cm`]).
         pub y_cm: f64,
+        /// The applied command and the law's diagnostics ([`Row::out`]).
         pub out: ControlOutput,
+        /// Plant health after the period, its quantity name interned ([`Row::health`]).
         pub health: Health,
+        /// The drive was at an end stop ([`Row::at_end_stop`]).
         pub at_end_stop: bool,
+        /// Bit i: fault i's window was on ([`Row::fault_active`]).
         pub fault_active: u32,
+        /// Bit i: fault i acted ([`Row::fault_effect`]).
         pub fault_effect: u32,
     }
 

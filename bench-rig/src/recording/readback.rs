@@ -15,15 +15,21 @@ use std::path::Path;
 pub enum Ending {
     /// The run finished: the marker is there and agrees with the rows.
     Complete {
+        /// Data rows, as the marker says and the file has.
         rows: u64,
+        /// `t_s` of the last data row \[s\] (None: no row).
         last_t_s: Option<f64>,
+        /// The marker's digest (16 hex digits), equal to the rows' FNV-1a.
         digest: String,
     },
     /// No end marker: the recording stops after `rows` complete rows (the last at `last_t_s`);
     /// `partial_line` is a half-written row after them (ignored).
     Truncated {
+        /// Complete data rows.
         rows: u64,
+        /// `t_s` of the last complete row \[s\] (None: not even one).
         last_t_s: Option<f64>,
+        /// Bytes follow the last newline (a row cut in the middle).
         partial_line: bool,
     },
 }
@@ -65,16 +71,25 @@ impl std::fmt::Display for Ending {
 /// Why a recording cannot be read back.
 #[derive(Debug, thiserror::Error)]
 pub enum ReadbackError {
+    /// The file could not be read.
     #[error("{path}: {source}")]
     Io {
+        /// The recording.
         path: String,
+        /// Why it could not be read.
         #[source]
         source: std::io::Error,
     },
+    /// The file is not a recording, or not a consistent one: no header starting with `t_s`,
+    /// a complete row with another number of cells than the header or a non-numeric `t_s`,
+    /// an end marker whose row count or digest disagrees with the rows, or lines after it.
     #[error("{path}:{line}: {detail}")]
     Bad {
+        /// The recording (or the `origin` given to [`check_bytes`]).
         path: String,
+        /// 1-based line of the problem (0: the file as a whole, e.g. not UTF-8).
         line: usize,
+        /// What is wrong.
         detail: String,
     },
 }
