@@ -15,9 +15,10 @@
 //! * `d` = the probe's delay in control periods, `round(probe_delay_s / h)`. The bound already
 //!   counts the sampled loop's own period and the backward difference; what the flume adds
 //!   (most likely the drive reaching each command within its period and the sea-to-lagoon
-//!   exchange) is not counted, and shows as the edge a little below the bound at d = 10. The step test's FOPDT dead time is not used for `d`: it holds the time the
-//!   drive needs to travel the test's 1 mm step at its top speed (about 0.5 s of apparent dead
-//!   time), which the loop's small commands never pay;
+//!   exchange) is not counted, and shows as the edge a little below the bound at d = 10. The
+//!   step test's FOPDT dead time is not used for `d`: it holds the time the drive needs to
+//!   travel the test's 1 mm step at its top speed (about 0.5 s of apparent dead time), which
+//!   the loop's small commands never pay;
 //! * the law: the plain i-PI with a backward-difference derivative (the bound's own setting),
 //!   `alpha = b / (ratio x bound)`, slow error dynamics `alpha KP = 0.002 s^-1`, `TI = 2000 s`,
 //!   so the only loop fast enough to break is the F-cancellation; the controller's limits are
@@ -47,7 +48,7 @@ use std::path::Path;
 
 /// Control period of the experiment \[s\] (the bench's nominal h).
 pub const H_S: f64 = 0.1;
-/// Error dynamics `alpha KP` [1/s]: a 500 s time constant, far below the cancellation loop.
+/// Error dynamics `alpha KP` \[1/s\]: a 500 s time constant, far below the cancellation loop.
 pub const ERROR_BANDWIDTH_PER_S: f64 = 0.002;
 /// Integral time `TI` \[s\] of the slow error dynamics.
 pub const TI_S: f64 = 2000.0;
@@ -77,8 +78,12 @@ pub struct Setup {
 
 /// The flume with its measured input gain and the bound it predicts.
 pub struct BoundPlant {
+    /// The experiment's flume.
     pub setup: Setup,
+    /// The scenario the runs use: the paper's sinusoid at h = [`H_S`], its `[plant]` table
+    /// delaying the probe and scaling its noise as `setup` says.
     pub scenario: Scenario,
+    /// That scenario's plant (fidelity `reduced`).
     pub plant: Plant,
     /// `b = K/tau` from the step test [cm s^-1 step^-1].
     pub input_gain_cm_per_s_step: f64,
@@ -207,8 +212,11 @@ impl BoundPlant {
 /// One closed-loop run, scored over its last third.
 #[derive(Clone, Debug)]
 pub struct BoundRun {
+    /// b/alpha over the bound: below 1 the theory says stable, above 1 unstable.
     pub ratio_over_bound: f64,
+    /// The alpha that gives it, b / (ratio_over_bound x bound) [cm s^-1 step^-1].
     pub alpha_cm_per_s_step: f64,
+    /// How the run ended (a run that did not complete is neither verdict).
     pub outcome: Outcome,
     /// RMS of `u_k - u_{k-1}` \[steps\].
     pub rms_du_steps: f64,
@@ -227,7 +235,12 @@ pub struct BoundRun {
 /// [`BoundRun::verdict`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Verdict {
+    /// The loop holds: the rate limit acts in fewer than [`HOLDS_RATE_LIMITED_FRACTION`] of the
+    /// scored periods and the true level stays within [`HOLDS_MAX_ERROR_CM`].
     Holds,
+    /// The loop breaks down: the rate limit acts in more than
+    /// [`BREAKS_RATE_LIMITED_FRACTION`] of the scored periods and the command oscillates at the
+    /// predicted period (within [`PERIOD_BAND`]).
     BreaksDown,
     /// Neither criterion (e.g. noise chatter, or a marginal loop).
     Neither,

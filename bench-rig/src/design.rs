@@ -13,12 +13,19 @@ use wire::Seconds;
 /// The rule's output, for printing and summary.json.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct IpiDesign {
+    /// Natural frequency w_n of the designed (critically damped) error dynamics
+    /// s^2 + alpha KP s + alpha KP/TI \[rad/s\].
     pub omega_n_rad_s: f64,
-    /// Which limit set omega_n: "noise" or "lag".
+    /// Which limit set omega_n: "noise" (the differentiator's noise through 1/alpha against
+    /// the drive's rate limit) or "lag" (the differentiator against dead time plus sampling).
     pub limited_by: &'static str,
+    /// alpha = b/(h w_h) with the cancellation pole w_h = 3 w_n [cm s^-1 step^-1].
     pub alpha_cm_per_s_step: f64,
+    /// KP = 2 w_n / alpha \[steps/cm\].
     pub kp_steps_per_cm: f64,
+    /// TI = 2 / w_n \[s\].
     pub ti_s: f64,
+    /// Levant's gain L from w_d^2 = lambda1 L / sigma with w_d = 3 w_h \[cm/s^2\].
     pub levant_l_cm_per_s2: f64,
 }
 
@@ -52,7 +59,9 @@ pub fn ipi_rule(
 /// Why a model-free parameter set works or fails on the identified plant.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct DesignCheck {
+    /// The identified input gain b = K/tau [cm s^-1 step^-1].
     pub input_gain_cm_per_s_step: f64,
+    /// The controller's alpha [cm s^-1 step^-1].
     pub alpha_cm_per_s_step: f64,
     /// b / alpha.
     pub gain_ratio: f64,
@@ -62,12 +71,15 @@ pub struct DesignCheck {
     pub gain_ratio_bound: f64,
     /// w_h = b/(alpha h), rad/s.
     pub cancellation_rad_s: f64,
-    /// Routh on s^3 + w_h s^2 + w_h aKP s + w_h aKP/TI: stable iff w_h > 1/TI (upper bound on alpha).
+    /// 1/TI, rad/s: Routh on s^3 + w_h s^2 + w_h aKP s + w_h aKP/TI is stable iff
+    /// w_h > 1/TI (upper bound on alpha); 0 for a law without integral term.
     pub routh_min_cancellation_rad_s: f64,
     /// Command jitter per period from the differentiator's noise, sqrt(L sigma)/alpha, steps.
     pub noise_jitter_steps: f64,
     /// What the drive can move in one period, steps.
     pub rate_limit_steps_per_period: f64,
+    /// The first bound broken, in words (checked in this order: b/alpha, Routh, noise), or
+    /// "inside all three bounds".
     pub verdict: &'static str,
 }
 

@@ -24,11 +24,19 @@ use wire::{Seconds, Steps};
 /// The step experiment.
 #[derive(Clone, Copy, Debug)]
 pub struct StepTest {
+    /// The operating level the test is made at \[cm\]: [`PlantRig`] starts at rest there, a
+    /// rig behind a link is brought there by the closed-loop [`Approach`].
     pub level_cm: f64,
+    /// Noise seed of the emulated plant ([`PlantRig`]).
     pub seed: u64,
+    /// Control period: one sample and one command per period.
     pub h: Seconds,
+    /// How long u0 is held before the step \[s\] (at least one period); the level's spread
+    /// over it is the noise sigma, its mean the y0 of the fit.
     pub hold_s: f64,
+    /// The step of the command, du \[steps\].
     pub step_steps: i64,
+    /// How long the response is recorded after the step \[s\] (at least one period).
     pub record_s: f64,
 }
 
@@ -50,8 +58,11 @@ impl StepTest {
 /// What the experiment found.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct Identification {
+    /// FOPDT static gain K: steady-state level change per step of command \[cm/step\].
     pub gain_cm_per_step: f64,
+    /// FOPDT time constant tau \[s\].
     pub tau_s: f64,
+    /// FOPDT dead time theta \[s\] (it includes the time the drive needs to travel the step).
     pub delay_s: f64,
     /// b = K / tau: the ultra-local model's true input gain.
     pub input_gain_cm_per_s_step: f64,
@@ -59,16 +70,20 @@ pub struct Identification {
     pub noise_sigma_cm: f64,
     /// RMS of the fit residual (close to the noise sigma when the model fits).
     pub fit_rms_cm: f64,
+    /// The command held before the step (the settled or equilibrium command) \[steps\].
     pub u0_steps: i64,
+    /// The step of the command \[steps\].
     pub step_steps: i64,
     /// Samples of the hold and the record that never arrived (holes in the sequence numbers)
     /// or arrived unusable (a non-finite level).
     pub lost_samples: u64,
-    /// Closed loop before the hold until the level settled [s] (0: the rig started at rest).
+    /// Closed loop before the hold until the level settled \[s\] (0: the rig started at rest).
     pub settle_s: f64,
 }
 
 impl Identification {
+    /// The fitted first order plus dead time model K e^(-theta s) / (tau s + 1), for the PI
+    /// tuning rules.
     pub fn fopdt(&self) -> Fopdt {
         Fopdt {
             gain_cm_per_step: self.gain_cm_per_step,
@@ -84,6 +99,7 @@ pub enum StepError {
     /// The rig's own failure (a link gone silent, a plant that restarted), in its words.
     #[error("{0}")]
     Rig(String),
+    /// The emulated plant left its valid range (the payload: its health report).
     #[error("plant unhealthy during the step test: {0}")]
     Unhealthy(String),
     #[error(
@@ -91,21 +107,38 @@ pub enum StepError {
          {window_s} s in thirds: worst mean level {mean_cm:.4} cm, allowed +-{band_cm} cm; \
          spread of the mean commands {drift_steps:.0} steps, allowed {max_drift_steps:.0})"
     )]
+    /// The closed-loop approach did not meet the [`Settle`] criterion within `max_s`.
     NotSettled {
+        /// The operating level \[cm\].
         level_cm: f64,
+        /// The closed-loop time allowed \[s\].
         max_s: f64,
+        /// The settle window \[s\].
         window_s: f64,
+        /// At the last check, the mean level of the window's third farthest from the operating
+        /// level \[cm\] (NaN if the window never filled).
         mean_cm: f64,
+        /// The allowed distance of each third's mean level \[cm\].
         band_cm: f64,
+        /// At the last check, the spread (max - min) of the thirds' mean commands \[steps\].
         drift_steps: f64,
+        /// The allowed spread \[steps\].
         max_drift_steps: f64,
     },
+    /// Fewer than half of a phase's samples arrived usable (lost, or a non-finite level).
     #[error("{phase}: {got} of {expected} samples arrived, fewer than half; no fit")]
     TooFewSamples {
+        /// `hold` or `record`.
         phase: &'static str,
+        /// Usable samples.
         got: usize,
+        /// Samples the phase has (its length in periods).
         expected: usize,
     },
+    /// The experiment cannot be made as asked: a control period that is not positive, a hold
+    /// or record shorter than one period, an invalid settle criterion (window under two
+    /// periods, `max_s` under the window, band not positive), no such sensor, no equilibrium
+    /// at the level.
     #[error("bad experiment: {0}")]
     Bad(String),
 }
@@ -115,7 +148,7 @@ pub enum StepError {
 pub struct RigSample {
     /// The rig's sequence number: one per control period, consecutive when nothing is lost.
     pub seq: u64,
-    /// Measured controlled level [cm] (non-finite: unusable).
+    /// Measured controlled level \[cm\] (non-finite: unusable).
     pub y_cm: f64,
     /// The command the rig applied over the period that ended with this sample.
     pub applied: Steps,
@@ -153,6 +186,9 @@ pub struct PlantRig<'a> {
 }
 
 impl<'a> PlantRig<'a> {
+    /// The plant at rest at `test.level_cm` (`Plant::equilibrium` with `test.seed`), its first
+    /// sample reporting the equilibrium command as applied; `sensor_index` is the controlled
+    /// sensor in the model's order.
     pub fn at_rest(
         plant: &'a Plant,
         sensor_index: usize,
@@ -204,10 +240,13 @@ impl StepRig for PlantRig<'_> {
 /// centred on one of its peaks). u0 is then the mean command over the window, rounded.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct Settle {
+    /// Length of the closed-loop window looked at \[s\] (at least two periods).
     pub window_s: f64,
+    /// Largest distance of each third's mean level from the operating level \[cm\] (> 0).
     pub band_cm: f64,
+    /// Largest spread (max - min) of the thirds' mean commands \[steps\].
     pub drift_steps: f64,
-    /// Give up (an error) after this much closed loop [s].
+    /// Give up (an error) after this much closed loop \[s\].
     pub max_s: f64,
 }
 
@@ -230,7 +269,10 @@ impl Settle {
 /// The closed-loop approach: the controller that brings the level to the test's level, and
 /// when it has.
 pub struct Approach<'c, C: Controller> {
+    /// The controller run in closed loop at the test's level (reset bumplessly to the rig's
+    /// first sample; the reference is the constant level).
     pub controller: &'c mut C,
+    /// When the level counts as settled.
     pub settle: Settle,
 }
 

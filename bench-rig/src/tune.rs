@@ -16,9 +16,9 @@
 //!   curvature |d^2 yr/dt^2| of the scenario's reference, the condition for Levant's
 //!   differentiator to stay exact on the trajectory it is asked to follow (Levant 1998: exact
 //!   for signals with |d^2 y/dt^2| <= L);
-//! * the delay-aware i-PI ([`controller::delay_aware`]) when the dead time is at least one
-//!   control period: delay `d = round(theta/h)` samples, the same rule with only the
-//!   residual `|theta - d h|` as dead time (the predictor removes the rest).
+//! * the delay-aware i-PI ([`controller::delay_aware`]) when the dead time rounds to at least
+//!   one control period (theta >= h/2): delay `d = round(theta/h)` samples, the same rule with
+//!   only the residual `|theta - d h|` as dead time (the predictor removes the rest).
 //!
 //! Thresholds of the tuned controllers are the base scenario's (its first PI's for the AMIGO
 //! PI, its first model-free controller's that must complete for the i-PIs), so `tidebench
@@ -40,7 +40,9 @@ use wire::Seconds;
 /// Mean and sample standard deviation over the repeated experiments.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct Estimate {
+    /// Mean over the repeats.
     pub mean: f64,
+    /// Sample standard deviation over the repeats (n - 1 in the denominator; 0 for one).
     pub std: f64,
 }
 
@@ -63,18 +65,27 @@ impl Estimate {
 /// The identified FOPDT with its uncertainty.
 #[derive(Clone, Debug, Serialize)]
 pub struct FopdtEstimate {
+    /// Static gain K \[cm/step\].
     pub gain_cm_per_step: Estimate,
+    /// Time constant tau \[s\].
     pub tau_s: Estimate,
+    /// Dead time theta \[s\].
     pub delay_s: Estimate,
+    /// Input gain b = K/tau of each repeat [cm s^-1 step^-1].
     pub input_gain_cm_per_s_step: Estimate,
+    /// Probe noise sigma over each hold \[cm\].
     pub noise_sigma_cm: Estimate,
+    /// RMS of each fit's residual \[cm\].
     pub fit_rms_cm: Estimate,
     /// Closed loop before each hold until the level settled (0 for a plant started at rest).
     pub settle_s: Estimate,
     /// Samples lost or unusable over every hold and record.
     pub lost_samples: u64,
+    /// Step tests made.
     pub repeats: u32,
+    /// Their command step \[steps\].
     pub step_steps: i64,
+    /// The operating level they were made at \[cm\].
     pub level_cm: f64,
     /// Where and how the step tests ran.
     pub experiment: String,
@@ -83,12 +94,18 @@ pub struct FopdtEstimate {
 /// Everything `tune` proposes.
 #[derive(Clone, Debug, Serialize)]
 pub struct Tuning {
+    /// The identified model with its spread.
     pub fopdt: FopdtEstimate,
+    /// The scenario's control period \[s\].
     pub h_s: f64,
+    /// PI by SIMC with tau_c = max(tau, 10 theta)/4.
     pub simc: Gains,
+    /// PI by AMIGO.
     pub amigo: Gains,
+    /// i-PI by the rule, on the mean model with its full dead time (its own Levant gain; the
+    /// one written is [`Tuning::levant_l_cm_per_s2`]).
     pub ipi: IpiDesign,
-    /// Largest |d^2 yr/dt^2| of the reference over the run [cm/s^2].
+    /// Largest |d^2 yr/dt^2| of the reference over the run \[cm/s^2\].
     pub reference_curvature_cm_per_s2: f64,
     /// The Levant gain written (the rule's, or twice the curvature if larger).
     pub levant_l_cm_per_s2: f64,
@@ -101,7 +118,9 @@ pub struct Tuning {
 /// PI gains, serialisable.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct Gains {
+    /// Proportional gain kp \[steps/cm\].
     pub kp_steps_per_cm: f64,
+    /// Integral time ti = kp/ki \[s\].
     pub ti_s: f64,
 }
 
@@ -202,7 +221,7 @@ pub fn estimate(
 }
 
 /// Largest |d^2 yr/dt^2| of the scenario's reference, from its exact derivative differenced
-/// over the control period [cm/s^2].
+/// over the control period \[cm/s^2\].
 pub fn reference_curvature(sc: &Scenario) -> Result<f64, BenchError> {
     let r = crate::laws::build_reference(&sc.file.reference).map_err(BenchError::Model)?;
     let h = *sc.file.scenario.control_period_s.get_ref();
@@ -277,10 +296,14 @@ pub fn design(
     })
 }
 
-/// Names of the controllers a tuned scenario holds.
+/// Names of the controllers a tuned scenario holds: the SIMC PI (it only has to complete).
 pub const SIMC_NAME: &str = "PI (SIMC, tuned)";
+/// The AMIGO PI (held to the base scenario's first PI's thresholds).
 pub const AMIGO_NAME: &str = "PI (AMIGO, tuned)";
+/// The i-PI by the rule (held to the base scenario's model-free thresholds).
 pub const IPI_NAME: &str = "i-PI (tuned)";
+/// The delay-aware i-PI, written only when the dead time is at least half a control period
+/// (d = round(theta/h) > 0).
 pub const IPI_DELAY_NAME: &str = "i-PI delay-aware (tuned)";
 
 fn thresholds_of(sc: &Scenario, pick: fn(&ControllerSpec) -> bool) -> Thresholds {

@@ -35,49 +35,109 @@ pub enum ProbeAt {
 pub enum Hidden {
     /// Nothing hidden.
     None,
-    /// Backlash screw -> weir, total play [mm].
-    Backlash { play_mm: f64 },
-    /// Transport delay command -> drive [s].
-    TransportDelay { delay_s: f64 },
-    /// Dead band of the drive's positioner [steps].
-    DeadBand { band_steps: f64 },
-    /// The stepper slips above this crest speed [mm/s].
-    MissedSteps { above_mm_s: f64 },
-    /// A probe's offset [cm].
-    ProbeOffset { at: ProbeAt, offset_cm: f64 },
-    /// A probe read through a stilling well of this time constant [s].
-    ProbeLag { at: ProbeAt, tau_s: f64 },
-    /// The inlet probe clips its reading at this level [cm].
-    InletSaturation { max_cm: f64 },
-    /// The potentiometer's offset [mm].
-    PotOffset { offset_mm: f64 },
-    /// A basin spills over an uneven margin (low point [m], slope [m/m]).
+    /// Backlash screw -> weir, total play \[mm\].
+    Backlash {
+        /// Total play between screw and weir \[mm\]: the crest follows only once the screw
+        /// has taken it up.
+        play_mm: f64,
+    },
+    /// Transport delay command -> drive \[s\].
+    TransportDelay {
+        /// Pure dead time from the controller's command to the drive's target \[s\].
+        delay_s: f64,
+    },
+    /// Dead band of the drive's positioner \[steps\].
+    DeadBand {
+        /// The positioner takes a new target only when it differs from the held one by more
+        /// than this \[steps\].
+        band_steps: f64,
+    },
+    /// The stepper slips above this crest speed \[mm/s\].
+    MissedSteps {
+        /// Crest speed above which commanded travel is lost in whole electrical cycles
+        /// \[mm/s\].
+        above_mm_s: f64,
+    },
+    /// A probe's offset \[cm\].
+    ProbeOffset {
+        /// Which probe.
+        at: ProbeAt,
+        /// Added to its reading \[cm\].
+        offset_cm: f64,
+    },
+    /// A probe read through a stilling well of this time constant \[s\].
+    ProbeLag {
+        /// Which probe.
+        at: ProbeAt,
+        /// The well's first-order time constant \[s\].
+        tau_s: f64,
+    },
+    /// The inlet probe clips its reading at this level \[cm\].
+    InletSaturation {
+        /// The largest reading it gives \[cm\].
+        max_cm: f64,
+    },
+    /// The potentiometer's offset \[mm\].
+    PotOffset {
+        /// Added to the weir potentiometer's reading \[mm\].
+        offset_mm: f64,
+    },
+    /// A basin spills over an uneven margin (low point \[m\], slope \[m/m\]).
     Spill {
+        /// Which basin.
         at: Basin,
+        /// Height of the margin's low point above the floor \[m\].
         rim_m: f64,
+        /// Rise of the margin per metre along it \[m/m\].
         slope_m_per_m: f64,
     },
-    /// A basin leaks through its floor (effective area [m^2]).
-    Leak { at: Basin, area_m2: f64 },
-    /// The pump's head margin at its rating point [m].
-    PumpCurve { margin_m: f64 },
-    /// Rehbock's coefficient of the weir's head dependence [-].
-    HeadDependentCq { rehbock: f64 },
-    /// Length of the inlet's accelerated water column [m].
-    InletInertia { column_m: f64 },
-    /// A basin's seiche mode: basin length [m] (Merian's period at the run's depth), damping
-    /// ratio [-], the probe's distance from the forcing end [m]. Sea: forced by the weir,
+    /// A basin leaks through its floor (effective area \[m^2\]).
+    Leak {
+        /// Which basin.
+        at: Basin,
+        /// Effective area of the leak (Torricelli outflow) \[m^2\].
+        area_m2: f64,
+    },
+    /// The pump's head margin at its rating point \[m\].
+    PumpCurve {
+        /// Rise of the sea level above the rating point at which the pump's flow falls to 0
+        /// (flow `Q0 sqrt(1 - dh / margin)`) \[m\].
+        margin_m: f64,
+    },
+    /// Rehbock's coefficient of the weir's head dependence \[-\].
+    HeadDependentCq {
+        /// r in `Cq (1 + r H / P)`, normalised to 1 at the rating point (Rehbock's own is
+        /// about 0.13) \[-\].
+        rehbock: f64,
+    },
+    /// Length of the inlet's accelerated water column \[m\].
+    InletInertia {
+        /// Length of the water column the exchange flow accelerates through the inlet \[m\].
+        column_m: f64,
+    },
+    /// A basin's seiche mode: basin length \[m\] (Merian's period at the run's depth), damping
+    /// ratio \[-\], the probe's distance from the forcing end \[m\]. Sea: forced by the weir,
     /// seen by the sea probe; lagoon: forced by the inlet, seen by the inlet probe.
     Seiche {
+        /// Which basin.
         at: Basin,
+        /// Basin length L \[m\]; Merian's period is 2 L / sqrt(g d) at the run's depth d.
         length_m: f64,
+        /// Damping ratio of the mode \[-\].
         zeta: f64,
+        /// The probe's distance x_p from the forcing end \[m\] (it sees cos(pi x_p / L) of the
+        /// mode).
         probe_x_m: f64,
     },
     /// Nuisance: the whole plant is `plant_emulator::Plant` on the Saint-Venant model file.
     SaintVenant,
-    /// Nuisance: the weir follows the screw through a compliant coupling (period [s], damping).
-    CompliantCoupling { period_s: f64, zeta: f64 },
+    /// Nuisance: the weir follows the screw through a compliant coupling (period \[s\], damping).
+    CompliantCoupling {
+        /// Natural period of the weir on the coupling \[s\].
+        period_s: f64,
+        /// Its damping ratio \[-\].
+        zeta: f64,
+    },
 }
 
 /// What a case is for.
@@ -102,11 +162,12 @@ pub enum Ramp {
     None,
 }
 
-/// "No ramp": the pulse generator reaches its full rate in this time [s]. A truly unlimited
+/// "No ramp": the pulse generator reaches its full rate in this time \[s\]. A truly unlimited
 /// acceleration makes the full-fidelity stepper lose synchronism: after 144 s of PI-sized
 /// moves its rotor ends 19 328 steps off its target at 1e12 step/s^2, 64 at 5e6, 0.15 at 3e6,
 /// at this no ramp and at the model file's 2e5
-/// (`cargo test --release -p bench-rig --test concealed_independent an_unlimited -- --nocapture`).
+/// (`cargo test --release -p tidebench --test it an_unlimited -- --nocapture`; the test is in
+/// cli/tests/it/concealed_independent.rs).
 /// That would be a missed-steps effect, not a drift. 8 ms at 20 000 step/s is 2.5e6 step/s^2,
 /// 12.5 times the model file's, 1/12 of a control period: no ramp as far as 10 Hz samples can
 /// tell.
@@ -115,20 +176,20 @@ pub const NO_RAMP_S: f64 = 0.008;
 /// The drive's pulse generator as it is on this flume (against the model file's).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DriveDrift {
-    /// Relative drift of the maximum step rate [-].
+    /// Relative drift of the maximum step rate \[-\].
     pub rate: f64,
     /// Acceleration.
     pub ramp: Ramp,
-    /// Pulse generator tick [s].
+    /// Pulse generator tick \[s\].
     pub tick_s: f64,
 }
 
 /// The sensors' colour and timing.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Acquisition {
-    /// Correlation of neighbouring probe-noise samples [-].
+    /// Correlation of neighbouring probe-noise samples \[-\].
     pub ar1_phi: f64,
-    /// Largest lateness of a sample [s].
+    /// Largest lateness of a sample \[s\].
     pub jitter_max_s: f64,
 }
 
@@ -141,7 +202,7 @@ pub struct Case {
     pub role: Role,
     /// The hidden effect.
     pub hidden: Hidden,
-    /// Relative drift of (discharge coefficient Cq, inlet area Af, pump flow Q0) [-].
+    /// Relative drift of (discharge coefficient Cq, inlet area Af, pump flow Q0) \[-\].
     pub drift: [f64; 3],
     /// The drive's pulse generator.
     pub drive: DriveDrift,
@@ -149,7 +210,7 @@ pub struct Case {
     pub acquisition: Acquisition,
     /// Seed of every noise source.
     pub seed: u64,
-    /// Length [s].
+    /// Length \[s\].
     pub duration_s: f64,
 }
 
@@ -162,13 +223,13 @@ pub struct Effects {
     pub weir: WeirEffects,
     /// Hydraulics (the seiche modes are built by the closed loop from `seiche`).
     pub hydraulics: HydraulicEffects,
-    /// Seiche: (basin, length [m], damping, probe distance [m]).
+    /// Seiche: (basin, length \[m\], damping, probe distance \[m\]).
     pub seiche: Option<(Basin, f64, f64, f64)>,
     /// Inlet probe.
     pub inlet_probe: ProbeEffects,
     /// Sea probe.
     pub sea_probe: ProbeEffects,
-    /// Potentiometer offset [mm].
+    /// Potentiometer offset \[mm\].
     pub pot_offset_mm: f64,
 }
 

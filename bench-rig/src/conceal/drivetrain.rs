@@ -13,15 +13,15 @@ use std::collections::VecDeque;
 /// The effects before the drive (null by default).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CommandEffects {
-    /// Transport delay command -> drive [s] (0 = none).
+    /// Transport delay command -> drive \[s\] (0 = none).
     pub delay_s: f64,
-    /// Dead band of the drive's positioner [steps] (0 = none).
+    /// Dead band of the drive's positioner \[steps\] (0 = none).
     pub dead_band_steps: f64,
 }
 
 /// The command path: a transport delay, then the positioner's dead band.
 ///
-/// Delay: a command sent at `t` reaches the drive at `t + D` [s] (a fieldbus or a PLC scan in
+/// Delay: a command sent at `t` reaches the drive at `t + D` \[s\] (a fieldbus or a PLC scan in
 /// between; a pure dead time, FIFO). Dead band: the positioner takes a new target only when it
 /// differs from the target it is holding by more than `b` steps, `held = u if |u - held| > b`
 /// (a position controller's in-position window, which keeps a stepper from hunting); a smaller
@@ -72,11 +72,11 @@ impl CommandPath {
 /// The effects after the drive (null by default).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WeirEffects {
-    /// Crest speed above which the stepper slips [mm/s] (0 = never).
+    /// Crest speed above which the stepper slips \[mm/s\] (0 = never).
     pub slip_above_mm_s: f64,
-    /// Backlash (total play) between screw and weir [mm] (0 = none).
+    /// Backlash (total play) between screw and weir \[mm\] (0 = none).
     pub backlash_mm: f64,
-    /// Compliant coupling: natural period [s] and damping ratio [-] (None = rigid).
+    /// Compliant coupling: natural period \[s\] and damping ratio \[-\] (None = rigid).
     pub coupling: Option<(f64, f64)>,
 }
 
@@ -123,7 +123,7 @@ impl WeirLink {
         }
     }
 
-    /// The weir crest travel now [mm].
+    /// The weir crest travel now \[mm\].
     pub fn weir_mm(&self) -> f64 {
         match self.e.coupling {
             Some(_) => self.plate[0],
@@ -131,7 +131,7 @@ impl WeirLink {
         }
     }
 
-    /// The screw moved to `screw_mm` over `dt_s`: the weir's travel at the end [mm].
+    /// The screw moved to `screw_mm` over `dt_s`: the weir's travel at the end \[mm\].
     pub fn advance(&mut self, screw_mm: f64, dt_s: f64) -> f64 {
         let d = screw_mm - self.screw_mm;
         let s0 = self.screw_mm - self.lost_mm;

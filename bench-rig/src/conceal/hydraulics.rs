@@ -17,28 +17,28 @@ use super::seiche::BasinMode;
 
 pub use plant_emulator::hydraulics::G_M_S2;
 
-/// The largest Heun step [s]; a hydraulic step of the closed loop is cut into equal steps no
+/// The largest Heun step \[s\]; a hydraulic step of the closed loop is cut into equal steps no
 /// longer than this.
 pub const HEUN_STEP_S: f64 = 0.002;
 
 /// The nominal constants of the two volumes (read from the model file, drift applied).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FlumeConstants {
-    /// Sea control volume plan area Ac [m^2].
+    /// Sea control volume plan area Ac \[m^2\].
     pub sea_area_m2: f64,
-    /// Lagoon plan area At [m^2].
+    /// Lagoon plan area At \[m^2\].
     pub lagoon_area_m2: f64,
-    /// Effective inlet area Af [m^2].
+    /// Effective inlet area Af \[m^2\].
     pub inlet_area_m2: f64,
-    /// Head [m] below which the inlet flow is no longer turbulent (sets the regularisation).
+    /// Head \[m\] below which the inlet flow is no longer turbulent (sets the regularisation).
     pub laminar_head_m: f64,
-    /// Weir crest width B [m].
+    /// Weir crest width B \[m\].
     pub weir_width_m: f64,
-    /// Poleni discharge coefficient Cq [-].
+    /// Poleni discharge coefficient Cq \[-\].
     pub discharge_coefficient: f64,
-    /// Crest height at zero travel [m].
+    /// Crest height at zero travel \[m\].
     pub crest_at_zero_m: f64,
-    /// Rated pump flow Q0 [m^3/s].
+    /// Rated pump flow Q0 \[m^3/s\].
     pub pump_flow_m3_s: f64,
 }
 
@@ -46,9 +46,9 @@ pub struct FlumeConstants {
 /// `slope_m_per_m` along its length. Water above the low point spills over the wetted part.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UnevenRim {
-    /// Height of the rim's low point above the floor [m].
+    /// Height of the rim's low point above the floor \[m\].
     pub rim_m: f64,
-    /// Rise of the rim per metre along it [m/m].
+    /// Rise of the rim per metre along it \[m/m\].
     pub slope_m_per_m: f64,
 }
 
@@ -59,15 +59,15 @@ pub struct HydraulicEffects {
     pub sea_spill: Option<UnevenRim>,
     /// Spill over the lagoon's margin.
     pub lagoon_spill: Option<UnevenRim>,
-    /// Effective area of a leak in the sea basin's floor [m^2] (0 = none).
+    /// Effective area of a leak in the sea basin's floor \[m^2\] (0 = none).
     pub sea_leak_m2: f64,
-    /// Effective area of a leak in the lagoon's floor [m^2] (0 = none).
+    /// Effective area of a leak in the lagoon's floor \[m^2\] (0 = none).
     pub lagoon_leak_m2: f64,
-    /// Head margin of the pump at its rating point [m] (None = a constant-flow pump).
+    /// Head margin of the pump at its rating point \[m\] (None = a constant-flow pump).
     pub pump_head_margin_m: Option<f64>,
-    /// Rehbock's coefficient of the weir's head dependence [-] (0 = a constant Cq).
+    /// Rehbock's coefficient of the weir's head dependence \[-\] (0 = a constant Cq).
     pub rehbock: f64,
-    /// Length of the inlet's accelerated water column [m] (0 = no inertia).
+    /// Length of the inlet's accelerated water column \[m\] (0 = no inertia).
     pub inlet_column_m: f64,
     /// Seiche mode of the sea basin (forced by the weir discharge).
     pub sea_mode: Option<BasinMode>,
@@ -79,11 +79,11 @@ pub struct HydraulicEffects {
 /// normalisation): the run's initial level and the weir head and crest that pass `Q0` there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Reference {
-    /// Sea level at the rating point [m].
+    /// Sea level at the rating point \[m\].
     pub level_m: f64,
-    /// Weir head there [m].
+    /// Weir head there \[m\].
     pub head_m: f64,
-    /// Crest height there [m].
+    /// Crest height there \[m\].
     pub crest_m: f64,
 }
 
@@ -104,11 +104,11 @@ impl Reference {
 /// modes' `(a, v)` (see [`BasinMode`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Water {
-    /// Mean sea level hc [m].
+    /// Mean sea level hc \[m\].
     pub sea_m: f64,
-    /// Mean lagoon level hm [m].
+    /// Mean lagoon level hm \[m\].
     pub lagoon_m: f64,
-    /// Inlet flow, sea to lagoon [m^3/s].
+    /// Inlet flow, sea to lagoon \[m^3/s\].
     pub inlet_m3_s: f64,
     /// Sea mode state `(a [m], v [m/s])`.
     pub sea_mode: [f64; 2],
@@ -148,8 +148,8 @@ impl Water {
     }
 }
 
-/// Free overflow of a sharp-crested weir [m^3/s]: Poleni's form of eq (5),
-/// `Q = Cq B sqrt(2 g) H^1.5` for a head `H = level - crest > 0` [m], 0 otherwise.
+/// Free overflow of a sharp-crested weir \[m^3/s\]: Poleni's form of eq (5),
+/// `Q = Cq B sqrt(2 g) H^1.5` for a head `H = level - crest > 0` \[m\], 0 otherwise.
 /// Valid for a free (aerated, unsubmerged) nappe with the head small against the weir height.
 /// Source: Rampazzo et al. 2019 eq (5).
 pub fn weir_flow_m3_s(cq: f64, width_m: f64, head_m: f64) -> f64 {
@@ -173,7 +173,7 @@ pub fn rehbock_factor(r: f64, head_m: f64, crest_m: f64, at: &Reference) -> f64 
     (1.0 + r * head_m.max(0.0) / crest_m) / (1.0 + r * at.head_m / at.crest_m)
 }
 
-/// Inlet exchange flow [m^3/s], sea to lagoon, for a level difference `dh_m` (sea minus lagoon):
+/// Inlet exchange flow \[m^3/s\], sea to lagoon, for a level difference `dh_m` (sea minus lagoon):
 /// the flow at which the orifice's loss head `q sqrt(q^2 + q_l^2) / (2 g Af^2)` equals `dh`,
 /// `q_l = Af sqrt(2 g h_l)` the flow at the laminar transition head `h_l`. Solved in closed form:
 /// `q^2 = (sqrt(q_l^4 + 4 D^2) - q_l^2) / 2`, `D = 2 g Af^2 dh`. Turbulent limit: eq (4),
@@ -191,13 +191,13 @@ fn transition_flow_m3_s(c: &FlumeConstants) -> f64 {
     c.inlet_area_m2 * (2.0 * G_M_S2 * c.laminar_head_m.max(0.0)).sqrt()
 }
 
-/// The inlet's loss head [m] at flow `q` [m^3/s]: the inverse of [`inlet_flow_m3_s`].
+/// The inlet's loss head \[m\] at flow `q` \[m^3/s\]: the inverse of [`inlet_flow_m3_s`].
 pub fn inlet_loss_head_m(c: &FlumeConstants, q_m3_s: f64) -> f64 {
     let ql = transition_flow_m3_s(c);
     q_m3_s * (q_m3_s * q_m3_s + ql * ql).sqrt() / (2.0 * G_M_S2 * c.inlet_area_m2 * c.inlet_area_m2)
 }
 
-/// Spill over an uneven rim [m^3/s] at level `level_m`: the rim's wetted part, where its top
+/// Spill over an uneven rim \[m^3/s\] at level `level_m`: the rim's wetted part, where its top
 /// `z(x) = rim + s x` is below the level, passes a critical-flow overflow per metre,
 /// `q(x) = C sqrt(2 g) (h - z(x))^1.5`; integrated over `x`,
 /// `Q = (2/5) C sqrt(2 g) (h - rim)^2.5 / s`. `C = 0.385` is the ideal broad-crested value
@@ -214,17 +214,17 @@ pub fn rim_spill_m3_s(rim: &UnevenRim, level_m: f64) -> f64 {
     }
 }
 
-/// A leak through the floor [m^3/s]: Torricelli's law `Q = a sqrt(2 g h)` with `a` the
-/// effective area (contraction included, m^2) and `h` the level above the floor [m].
+/// A leak through the floor \[m^3/s\]: Torricelli's law `Q = a sqrt(2 g h)` with `a` the
+/// effective area (contraction included, m^2) and `h` the level above the floor \[m\].
 /// Valid for a small hole draining to free air (the return tank below the flume).
 /// Source: Torricelli (1643); any hydraulics text.
 pub fn floor_leak_m3_s(area_m2: f64, level_m: f64) -> f64 {
     area_m2 * (2.0 * G_M_S2 * level_m.max(0.0)).sqrt()
 }
 
-/// Pump delivery [m^3/s] against the sea level: a centrifugal pump `H_p = H_0 - r Q^2` lifting
+/// Pump delivery \[m^3/s\] against the sea level: a centrifugal pump `H_p = H_0 - r Q^2` lifting
 /// from the return tank to the sea basin through a pipe with loss `k Q^2` delivers
-/// `Q = Q0 sqrt(1 - (h - h_ref) / M)`, where `M` [m] is the head the pump has left at its
+/// `Q = Q0 sqrt(1 - (h - h_ref) / M)`, where `M` \[m\] is the head the pump has left at its
 /// rating point (`H_0` minus the static lift at `h_ref`). `None`: a constant-flow pump (the
 /// model file's). Valid for `h - h_ref < M`; flow 0 beyond (shut-off head reached).
 /// Source: the affinity of a centrifugal pump's quadratic head curve, e.g. Karassik et al.
@@ -328,7 +328,7 @@ impl Flume {
         }
     }
 
-    /// The level each probe sees [m]: (inlet probe, sea probe), modes included with their
+    /// The level each probe sees \[m\]: (inlet probe, sea probe), modes included with their
     /// probe factors.
     pub fn probe_levels_m(&self, w: &Water) -> (f64, f64) {
         let inlet = w.lagoon_m

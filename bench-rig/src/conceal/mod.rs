@@ -148,7 +148,7 @@ impl Bench {
         &self.model.1
     }
 
-    /// The scenario's control period [s].
+    /// The scenario's control period \[s\].
     pub fn control_period_s(&self) -> f64 {
         *self.scenario.file.scenario.control_period_s.get_ref()
     }
@@ -167,15 +167,15 @@ fn nominal_limits(sc: &Scenario, text: &str, origin: &str) -> Result<ActuatorLim
 /// A recording: one row per control period, at the nominal sample times.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Recording {
-    /// Nominal sample time t_k [s].
+    /// Nominal sample time t_k \[s\].
     pub t_s: Vec<f64>,
-    /// Command the controller sent [steps].
+    /// Command the controller sent \[steps\].
     pub u_steps: Vec<f64>,
-    /// Inlet probe [cm].
+    /// Inlet probe \[cm\].
     pub probe_inlet_cm: Vec<f64>,
-    /// Weir potentiometer [mm].
+    /// Weir potentiometer \[mm\].
     pub weir_pot_mm: Vec<f64>,
-    /// Sea probe [cm].
+    /// Sea probe \[cm\].
     pub probe_sea_cm: Vec<f64>,
 }
 
@@ -201,17 +201,17 @@ impl Recording {
 /// Noise-free quantities at the sampling instants, for tests.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Trace {
-    /// Sampling instant t_k + delta_k [s].
+    /// Sampling instant t_k + delta_k \[s\].
     pub sampled_at_s: Vec<f64>,
-    /// Water level at the inlet probe [cm] (this module's, or the channel's).
+    /// Water level at the inlet probe \[cm\] (this module's, or the channel's).
     pub inlet_cm: Vec<f64>,
-    /// Water level at the sea probe [cm].
+    /// Water level at the sea probe \[cm\].
     pub sea_cm: Vec<f64>,
-    /// Weir crest travel [mm].
+    /// Weir crest travel \[mm\].
     pub weir_mm: Vec<f64>,
-    /// The Plant's own levels (its two volumes fed by the drive's crest) [cm]: inlet, sea.
+    /// The Plant's own levels (its two volumes fed by the drive's crest) \[cm\]: inlet, sea.
     pub plant_cm: Vec<[f64; 2]>,
-    /// After the run, held 1 s on its last target: how far the rotor is from it [steps]
+    /// After the run, held 1 s on its last target: how far the rotor is from it \[steps\]
     /// (a drive that lost synchronism ends far from it).
     pub drive_off_target_steps: f64,
 }
@@ -235,7 +235,7 @@ struct Loop {
 }
 
 impl Loop {
-    /// Water level at (inlet probe, sea probe) [cm].
+    /// Water level at (inlet probe, sea probe) \[cm\].
     fn levels_cm(&self) -> (f64, f64) {
         match &self.water {
             Some((f, w)) => {
@@ -430,7 +430,7 @@ pub fn generate_traced(b: &Bench, case: &Case) -> Result<(Recording, Trace), Con
     Ok((rec, tr))
 }
 
-/// Hold the drive's last target for 1 s and measure how far the rotor is from it [steps].
+/// Hold the drive's last target for 1 s and measure how far the rotor is from it \[steps\].
 fn off_target_steps(lp: &mut Loop) -> f64 {
     let target = lp.cmd.target_at(f64::INFINITY);
     let mut s = lp.ps.clone();

@@ -28,13 +28,13 @@ pub struct ChannelNoise {
 pub struct ModelConstants {
     /// The two volumes' constants (nominal).
     pub flume: FlumeConstants,
-    /// Inlet probe noise [cm].
+    /// Inlet probe noise \[cm\].
     pub probe_inlet: ChannelNoise,
-    /// Sea probe noise [cm].
+    /// Sea probe noise \[cm\].
     pub probe_sea: ChannelNoise,
-    /// Potentiometer noise [mm].
+    /// Potentiometer noise \[mm\].
     pub weir_pot: ChannelNoise,
-    /// The hydraulic sub-step of the emulator [s]: the closed loop steps the drive this often.
+    /// The hydraulic sub-step of the emulator \[s\]: the closed loop steps the drive this often.
     pub max_substep_s: f64,
     /// Microsteps per full step (a stepper slips in electrical cycles of 4 full steps).
     pub microsteps_per_step: f64,

@@ -86,7 +86,7 @@ impl White {
     }
 }
 
-/// The lateness of each sample [s]: uniform on `[0, max_s)`. A lab PC's acquisition loop wakes
+/// The lateness of each sample \[s\]: uniform on `[0, max_s)`. A lab PC's acquisition loop wakes
 /// late by a scheduler-dependent amount and never early; the sample is taken (and the command
 /// sent) at `t_k + delta_k` but logged at the nominal `t_k`.
 #[derive(Clone, Debug)]
@@ -101,7 +101,7 @@ impl Jitter {
         Jitter { max_s, rng }
     }
 
-    /// The next lateness [s].
+    /// The next lateness \[s\].
     pub fn next_delay_s(&mut self) -> f64 {
         let u: f64 = self.rng.gen();
         self.max_s * u

@@ -27,22 +27,22 @@ pub struct Case {
     pub drift: [f64; 3],
     /// Seed of the sensor noise.
     pub seed: u64,
-    /// Length [s].
+    /// Length \[s\].
     pub duration_s: f64,
 }
 
 /// A generated recording (one row per control period).
 #[derive(Clone, Debug)]
 pub struct Recording {
-    /// t [s].
+    /// t \[s\].
     pub t_s: Vec<f64>,
-    /// Command sent [steps].
+    /// Command sent \[steps\].
     pub u_steps: Vec<f64>,
-    /// Inlet probe [cm].
+    /// Inlet probe \[cm\].
     pub probe_inlet_cm: Vec<f64>,
-    /// Weir potentiometer [mm].
+    /// Weir potentiometer \[mm\].
     pub weir_pot_mm: Vec<f64>,
-    /// Sea probe [cm].
+    /// Sea probe \[cm\].
     pub probe_sea_cm: Vec<f64>,
 }
 
@@ -68,7 +68,8 @@ fn quantise(x: f64, q: f64) -> f64 {
     (x / q).round() * q
 }
 
-/// Sea level [m] at which the pump balances the weir (and spill) for a crest height, by bisection.
+/// Sea level \[m\] at which the pump balances the weir (and spill) for a crest height, by
+/// bisection.
 fn equilibrium_sea_m(c: &FlumeConsts, e: &FlumeEffects, crest_m: f64) -> f64 {
     let (mut lo, mut hi) = (crest_m, crest_m + 0.3);
     for _ in 0..100 {

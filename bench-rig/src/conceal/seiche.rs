@@ -19,18 +19,18 @@ use plant_emulator::hydraulics::G_M_S2;
 /// One mode.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BasinMode {
-    /// Period T [s].
+    /// Period T \[s\].
     pub period_s: f64,
-    /// Damping ratio zeta [-].
+    /// Damping ratio zeta \[-\].
     pub zeta: f64,
-    /// Forcing gain kappa = 2 / A [1/m^2].
+    /// Forcing gain kappa = 2 / A \[1/m^2\].
     pub kappa_per_m2: f64,
-    /// The mode's shape at the probe, phi = cos(pi x_p / L) [-].
+    /// The mode's shape at the probe, phi = cos(pi x_p / L) \[-\].
     pub probe_factor: f64,
 }
 
 impl BasinMode {
-    /// The mode of a basin `length_m` long at depth `depth_m` [m] with plan area `area_m2`,
+    /// The mode of a basin `length_m` long at depth `depth_m` \[m\] with plan area `area_m2`,
     /// Merian's period; the probe at `probe_x_m` from the forcing end.
     pub fn merian(
         length_m: f64,

@@ -12,15 +12,15 @@ use super::noise::{quantise, Ar1, White};
 
 /// A probe read through a stilling well: the well's level `l` follows the outside level `h`
 /// through a narrow (laminar, Hagen-Poiseuille) connection, `A_w dl/dt = C (h - l)`, a
-/// first-order lag of time constant `tau = A_w / C` [s]. Integrated exactly over each hydraulic
+/// first-order lag of time constant `tau = A_w / C` \[s\]. Integrated exactly over each hydraulic
 /// step with `h` held at the step's end value: `l += (1 - exp(-dt / tau)) (h - l)`.
 /// Valid while the connection's flow stays laminar (mm/s through a mm-sized pipe).
 /// Source: Hagen-Poiseuille; stilling wells as in ISO 4373 (water level measuring devices).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StillingWell {
-    /// Time constant [s].
+    /// Time constant \[s\].
     pub tau_s: f64,
-    /// The well's level [cm].
+    /// The well's level \[cm\].
     pub level_cm: f64,
 }
 
@@ -35,11 +35,11 @@ impl StillingWell {
 /// The hidden effects of one probe (null by default).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ProbeEffects {
-    /// Offset added to the reading [cm].
+    /// Offset added to the reading \[cm\].
     pub offset_cm: f64,
-    /// Time constant of a stilling well [s] (0 = the probe sees the water directly).
+    /// Time constant of a stilling well \[s\] (0 = the probe sees the water directly).
     pub lag_s: f64,
-    /// Largest reading the probe gives [cm] (None = no clipping).
+    /// Largest reading the probe gives \[cm\] (None = no clipping).
     pub max_cm: Option<f64>,
 }
 
@@ -75,7 +75,7 @@ impl Probe {
         }
     }
 
-    /// The reading [cm] with the water at the probe at `level_cm` now.
+    /// The reading \[cm\] with the water at the probe at `level_cm` now.
     pub fn read(&mut self, level_cm: f64) -> f64 {
         let seen = self.well.map_or(level_cm, |w| w.level_cm);
         let raw = seen + self.effects.offset_cm + self.noise.next_sample();
@@ -102,7 +102,7 @@ impl Pot {
         }
     }
 
-    /// The reading [mm] with the weir at `weir_mm` of travel.
+    /// The reading \[mm\] with the weir at `weir_mm` of travel.
     pub fn read(&mut self, weir_mm: f64) -> f64 {
         quantise(
             weir_mm + self.offset_mm + self.noise.next_sample(),

@@ -5,8 +5,8 @@
 
 use super::cases::{Acquisition, Basin, Case, DriveDrift, Hidden, ProbeAt, Ramp, Role};
 
-/// One row of the table: name, role, hidden, drift (Cq, Af, Q0), rate drift, ramp, tick [s],
-/// AR(1) phi, jitter [s].
+/// One row of the table: name, role, hidden, drift (Cq, Af, Q0), rate drift, ramp, tick \[s\],
+/// AR(1) phi, jitter \[s\].
 type Row = (
     &'static str,
     Role,
