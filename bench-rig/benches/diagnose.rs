@@ -2,7 +2,7 @@
 //! scored once as the untouched test) and, with `DIAG_BENCH_LONG=1`, a 2-hour flume recording
 //! at 10 Hz against the whole library (target < 60 s).
 use bench_rig::conceal::own::{generate, suite};
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_main, Criterion};
 use diagnosis::{diagnose, Request};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -42,5 +42,12 @@ fn tanks(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, tanks);
+/// The benchmark group `criterion_main!` runs: [`tanks`] with criterion's default
+/// configuration and the command line's options (what `criterion_group!(benches, tanks)`
+/// expands to, written out so that it carries this doc).
+pub fn benches() {
+    let mut criterion: Criterion<_> = Criterion::default().configure_from_args();
+    tanks(&mut criterion);
+}
+
 criterion_main!(benches);

@@ -5,7 +5,7 @@
 use bench_rig::run::run_controller;
 use bench_rig::scenario::{self, FidelitySpec};
 use bench_rig::summary::plant_for;
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_main, Criterion};
 use std::path::Path;
 use std::time::Duration;
 
@@ -35,5 +35,12 @@ fn lockstep(c: &mut Criterion) {
     let _ = std::fs::remove_dir_all(&out);
 }
 
-criterion_group!(benches, lockstep);
+/// The benchmark group `criterion_main!` runs: [`lockstep`] with criterion's default
+/// configuration and the command line's options (what `criterion_group!(benches, lockstep)`
+/// expands to, written out so that it carries this doc).
+pub fn benches() {
+    let mut criterion: Criterion<_> = Criterion::default().configure_from_args();
+    lockstep(&mut criterion);
+}
+
 criterion_main!(benches);

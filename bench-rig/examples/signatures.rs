@@ -1,5 +1,6 @@
 //! Each concealed case's footprint in noise units (inlet probe, weir pot, sea probe):
-//! `cargo run --release -p diagnosis --example signatures`.
+//! `cargo run --release -p bench-rig --example signatures [CASE...]` from the repository root
+//! (only the named cases of `bench_rig::conceal::own::suite` when given).
 fn main() {
     let text = match std::fs::read_to_string("models/padova-flume.toml") {
         Ok(t) => t,
