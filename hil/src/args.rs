@@ -32,6 +32,7 @@ impl FidelityArg {
     }
 }
 
+/// `--transport`: how the bench reaches the controller.
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum, Debug)]
 pub enum TransportArg {
     /// The controller is called directly (lockstep, deterministic).
@@ -40,12 +41,18 @@ pub enum TransportArg {
     Zenoh,
 }
 
+/// `--mode`: how the plant emulator paces a run over Zenoh.
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum, Debug)]
 pub enum ModeArg {
+    /// The plant emulator waits for every command: simulated time, as fast as the commands
+    /// come.
     Lockstep,
+    /// Paced on the wall clock at the control period: a command not in by its deadline is a
+    /// deadline miss and the last one is held (the watchdog counts it, docs/watchdog.md).
     Realtime,
 }
 
+/// `--controller`, `--plant`: whether tidebench starts that side of the loop itself.
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum, Debug)]
 pub enum Side {
     /// Spawned by tidebench (the default).
@@ -54,8 +61,11 @@ pub enum Side {
     External,
 }
 
+/// The transport options of `tidebench run` (flattened into it): in process, or over Zenoh
+/// with the node binaries and how they are started and paced.
 #[derive(clap::Args, Clone, Debug)]
 pub struct HilArgs {
+    /// In process (the default), or over Zenoh between the node binaries (docs/hil.md).
     #[arg(long, value_enum, default_value = "in-process")]
     pub transport: TransportArg,
     /// Zenoh only: lockstep (wait for every command) or realtime (paced on the wall clock).
@@ -78,6 +88,7 @@ pub struct HilArgs {
     /// Zenoh only: the plant emulator listens on tcp/127.0.0.1:PORT (default: a free port).
     #[arg(long)]
     pub port: Option<u16>,
+    /// Zenoh only: the key prefix of the rig (`<prefix>/sample`, `<prefix>/command`, ...).
     #[arg(long, default_value = wire::DEFAULT_PREFIX)]
     pub prefix: String,
     /// Zenoh only: override the scenario's run length (e.g. a 10-minute real-time run).
@@ -102,6 +113,7 @@ impl HilArgs {
     }
 }
 
+/// The options of `tidebench latency`.
 #[derive(clap::Args, Clone, Debug)]
 pub struct LatencyArgs {
     /// Round trips per second (0: back to back, as z_ping does).
@@ -126,8 +138,11 @@ pub struct LatencyArgs {
     /// with the back-to-back bare round trip.
     #[arg(long)]
     pub lockstep: Option<PathBuf>,
+    /// Output folder for latency.json and latency.hlog (default: a fresh folder under
+    /// reports/runs/).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Key prefix of the measurement (the controller's samples go under `<prefix>/ctrl`).
     #[arg(long, default_value = "tidebench/latency")]
     pub prefix: String,
 }

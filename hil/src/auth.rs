@@ -29,12 +29,17 @@ pub const DEFAULT_NAME: &str = "controller";
 /// Which side of the loop a publisher is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {
+    /// The plant (the emulator, or a board): it publishes samples.
     Plant,
+    /// A controller: the only role whose commands the plant applies.
     Controller,
+    /// The bench (the `tidebench` CLI). The format knows the role; no tidebench publisher
+    /// sends it today.
     Bench,
 }
 
 impl Role {
+    /// Its word in the attachment: `plant`, `controller` or `bench`.
     pub const fn as_str(self) -> &'static str {
         match self {
             Role::Plant => "plant",
@@ -56,23 +61,37 @@ impl Role {
 /// Why a sample was refused.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum Refusal {
+    /// The sample carries no attachment.
     #[error("no sender identity attached")]
     Unidentified,
+    /// The attachment is not `tidebench-id/1 <role> <name>` with a known role and a valid name
+    /// (too long, not UTF-8, another tag or version, a missing or extra word).
     #[error("sender identity is not `{TAG} <role> <name>`")]
     BadIdentity,
+    /// A well-formed identity of another role (e.g. a plant's frame on the command key).
     #[error("sender is a {got}, expected a {expected}")]
     WrongRole {
+        /// The role the attachment names.
         got: &'static str,
+        /// The role admitted.
         expected: &'static str,
     },
+    /// The right role under another name (e.g. a second rig's controller on the same prefix).
     #[error("sender `{got}` is not the configured `{expected}`")]
-    WrongName { got: String, expected: String },
+    WrongName {
+        /// The name the attachment carries.
+        got: String,
+        /// The configured name.
+        expected: String,
+    },
 }
 
 /// A publisher's identity.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Identity {
+    /// Which side of the loop it is.
     pub role: Role,
+    /// Its configured name, 1 to [`MAX_NAME_LEN`] bytes of `[A-Za-z0-9._-]`.
     pub name: String,
 }
 
@@ -133,6 +152,7 @@ pub struct SenderFilter {
 }
 
 impl SenderFilter {
+    /// A filter that admits only `expected`'s exact attachment.
     pub fn new(expected: Identity) -> SenderFilter {
         SenderFilter {
             expected_attachment: expected.attachment(),
@@ -172,7 +192,7 @@ impl SenderFilter {
             Ok(()) => true,
             Err(why) => {
                 let n = self.refused.fetch_add(1, Ordering::Relaxed) + 1;
-                if n <= 20 || n % 1000 == 0 {
+                if n <= 20 || n.is_multiple_of(1000) {
                     eprintln!(
                         "drop: sample #{n} on {} refused: {why} (counted as refused)",
                         sample.key_expr()

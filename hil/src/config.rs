@@ -78,8 +78,12 @@ pub struct TlsFiles {
 /// The certificate common names of the three sides, for the router's access control.
 #[derive(Clone, Debug)]
 pub struct LabSubjects {
+    /// Common name of the controller's certificate: the only subject that may put commands.
     pub controller: String,
+    /// Common name of the plant's certificate: the only subject that may put samples and
+    /// records.
     pub plant: String,
+    /// Common name of the bench's certificate (status, subscriptions, its own token).
     pub bench: String,
 }
 

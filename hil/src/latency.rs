@@ -10,6 +10,7 @@ use std::time::Duration;
 
 /// A latency histogram in ns. Recording never allocates (the counts array is preallocated).
 pub struct LatencyHist {
+    /// The histogram: values in ns, 1 ns to 60 s, 3 significant digits.
     pub h: Histogram<u64>,
 }
 
@@ -20,6 +21,7 @@ impl Default for LatencyHist {
 }
 
 impl LatencyHist {
+    /// An empty histogram over 1 ns to 60 s at 3 significant digits (allocated here, once).
     pub fn new() -> LatencyHist {
         LatencyHist {
             h: Histogram::new_with_bounds(1, 60_000_000_000, 3).expect("static bounds are valid"),
@@ -32,6 +34,7 @@ impl LatencyHist {
         self.h.saturating_record(ns.max(1));
     }
 
+    /// Count, min, p50, p90, p99, p99.9, max and mean of what was recorded, in µs.
     pub fn summary(&self) -> Percentiles {
         let us = |q: f64| self.h.value_at_quantile(q) as f64 / 1e3;
         Percentiles {
@@ -50,13 +53,21 @@ impl LatencyHist {
 /// Percentiles of a [`LatencyHist`], in microseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct Percentiles {
+    /// Values recorded.
     pub count: u64,
+    /// Smallest value \[µs\].
     pub min_us: f64,
+    /// Median \[µs\].
     pub p50_us: f64,
+    /// 90th percentile \[µs\].
     pub p90_us: f64,
+    /// 99th percentile \[µs\].
     pub p99_us: f64,
+    /// 99.9th percentile \[µs\].
     pub p999_us: f64,
+    /// Largest value \[µs\].
     pub max_us: f64,
+    /// Mean \[µs\].
     pub mean_us: f64,
 }
 
@@ -91,15 +102,21 @@ pub fn write_interval_log(
 ///   does not start early), kept in a histogram.
 #[derive(Default)]
 pub struct DeadlineStats {
+    /// Periods accounted.
     pub periods: u64,
+    /// Periods whose command had not arrived by the deadline (the last command was held).
     pub deadline_misses: u64,
+    /// Commands that arrived after their period's deadline (counted, never applied).
     pub late_commands: u64,
+    /// Tick jitter of every period, actual start - scheduled start \[ns\].
     pub jitter: LatencyHist,
+    /// Longest run of consecutive deadline misses.
     pub max_consecutive_misses: u64,
     run: u64,
 }
 
 impl DeadlineStats {
+    /// Nothing counted yet.
     pub fn new() -> DeadlineStats {
         DeadlineStats::default()
     }

@@ -41,21 +41,30 @@ use zenoh::{Session, Wait};
 /// What can go wrong at the Zenoh boundary.
 #[derive(Debug, thiserror::Error)]
 pub enum HilError {
+    /// A Zenoh configuration that does not load or parse (the user's json5 file, or a built
+    /// one); the payload is Zenoh's message, with the file.
     #[error("zenoh config: {0}")]
     Config(String),
+    /// Zenoh itself failed: opening the session, declaring a publisher, subscriber or token.
     #[error("zenoh: {0}")]
     Zenoh(String),
+    /// A peer's liveliness token did not appear in time.
     #[error("{what}: not seen within {timeout_s} s (liveliness token `{key}`)")]
     PeerMissing {
+        /// The peer waited for, in words (e.g. `plant emulator`, `controller (external)`).
         what: String,
+        /// Its liveliness key expression.
         key: String,
+        /// How long it was waited for \[s\].
         timeout_s: f64,
     },
+    /// A local I/O error (e.g. no free loopback port could be bound).
     #[error("{0}")]
     Io(#[from] std::io::Error),
 }
 
 impl HilError {
+    /// A [`HilError::Zenoh`] from any Zenoh error (its display text).
     pub fn zenoh(e: impl std::fmt::Display) -> HilError {
         HilError::Zenoh(e.to_string())
     }
@@ -64,6 +73,7 @@ impl HilError {
 /// Every key expression of one rig, under `prefix` (default [`wire::DEFAULT_PREFIX`]).
 #[derive(Clone, Debug)]
 pub struct Keys {
+    /// The prefix, without a trailing `/`.
     pub prefix: String,
     /// `<prefix>/sample`: SensorSample, plant -> controller.
     pub sample: String,
@@ -75,14 +85,19 @@ pub struct Keys {
     pub record: String,
     /// `<prefix>/alive/plant`, `.../controller`, `.../bench`: liveliness tokens.
     pub alive_plant: String,
+    /// `<prefix>/alive/controller`: the controller process's token (the plant's watchdog
+    /// trips when it goes).
     pub alive_controller: String,
+    /// `<prefix>/alive/bench`: the bench's token.
     pub alive_bench: String,
     /// `<prefix>/latency/ping`, `.../pong`: the bare ping-pong of `tidebench latency`.
     pub ping: String,
+    /// `<prefix>/latency/pong`: the answers of the ping-pong.
     pub pong: String,
 }
 
 impl Keys {
+    /// The keys under `prefix` (a trailing `/` is ignored).
     pub fn new(prefix: &str) -> Keys {
         let p = prefix.trim_end_matches('/');
         let k = |c: &str| format!("{p}/{c}");
@@ -166,6 +181,7 @@ impl Default for MonoClock {
 }
 
 impl MonoClock {
+    /// A clock whose epoch is now.
     pub fn new() -> MonoClock {
         MonoClock {
             epoch: Instant::now(),
@@ -189,12 +205,15 @@ impl MonoClock {
 /// then one line per 1000 (so a flood of bad frames cannot flood the log).
 #[derive(Debug)]
 pub struct FrameIn {
+    /// The channel's name in log lines (e.g. `command`).
     pub channel: &'static str,
+    /// Frames dropped so far: failed decodes and [`FrameIn::drop_frame`] calls.
     pub malformed: AtomicU64,
     log_first: u64,
 }
 
 impl FrameIn {
+    /// A counter for `channel` that logs its first 20 drops in full.
     pub const fn new(channel: &'static str) -> FrameIn {
         FrameIn {
             channel,
@@ -223,7 +242,7 @@ impl FrameIn {
     /// Counts one dropped frame with its reason.
     pub fn drop_frame(&self, why: &str) {
         let n = self.malformed.fetch_add(1, Ordering::Relaxed) + 1;
-        if n <= self.log_first || n % 1000 == 0 {
+        if n <= self.log_first || n.is_multiple_of(1000) {
             eprintln!(
                 "drop: {} frame #{n} dropped: {why} (counted as malformed)",
                 self.channel
@@ -231,6 +250,7 @@ impl FrameIn {
         }
     }
 
+    /// Frames dropped so far.
     pub fn count(&self) -> u64 {
         self.malformed.load(Ordering::Relaxed)
     }
@@ -240,11 +260,13 @@ impl FrameIn {
 /// leaves no orphan behind.
 #[derive(Debug)]
 pub struct ChildGuard {
+    /// What the child is, for messages (e.g. the binary's name, `tidebench-plant`).
     pub name: String,
     child: Option<Child>,
 }
 
 impl ChildGuard {
+    /// Guards `child`, named `name` in messages.
     pub fn new(name: &str, child: Child) -> ChildGuard {
         ChildGuard {
             name: name.to_string(),
@@ -252,6 +274,7 @@ impl ChildGuard {
         }
     }
 
+    /// The child's process id.
     pub fn id(&self) -> Option<u32> {
         self.child.as_ref().map(|c| c.id())
     }

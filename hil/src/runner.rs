@@ -1,6 +1,6 @@
-//! The `tidebench` binary's Zenoh side (a module of `src/main.rs`, not of the library): running
-//! one controller of a scenario over Zenoh with the plant-emulator and controller binaries, and
-//! `tidebench latency`.
+//! The `tidebench` CLI's Zenoh side (the CLI calls it for `--transport zenoh`): running one
+//! controller of a scenario over Zenoh with the node binaries `tidebench-plant` and
+//! `tidebench-controller`, and `tidebench latency`.
 
 use crate::args::{FidelityArg, HilArgs, LatencyArgs, ModeArg, Side};
 use crate::latency::{write_interval_log, LatencyHist};

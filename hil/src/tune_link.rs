@@ -1,14 +1,14 @@
-//! `tidebench tune --transport zenoh` (a module of `src/main.rs`, not of the library): the step
-//! tests of `tidebench tune` run through the HIL link, on a plant that is reached over Zenoh
-//! and cannot be teleported to its equilibrium.
+//! `tidebench tune --transport zenoh` (the CLI calls [`tune()`] with its [`TuneLinkArgs`]): the
+//! step tests of `tidebench tune` run through the HIL link, on a plant that is reached over
+//! Zenoh and cannot be teleported to its equilibrium.
 //!
 //! The bench plays the controller of docs/hil.md's protocol: it subscribes to
 //! `<prefix>/sample`, answers every new sample on `<prefix>/command` with the controller's
 //! identity (crate::auth), and declares `<prefix>/alive/controller` and `<prefix>/alive/bench`.
-//! By default it spawns the `plant-emulator` binary as the stand-in for the real plant, exactly
+//! By default it spawns the `tidebench-plant` binary as the stand-in for the real plant, exactly
 //! as `tidebench run --transport zenoh` does (`--plant external`: it connects to one already
 //! running). The experiment itself is the library's one driver,
-//! `bench_rig::identify::run_step_test`, over the [`ZenohRig`] below: the scenario's first PI
+//! `bench_rig::identify::run_step_test`, over the `ZenohRig` below: the scenario's first PI
 //! brings the level to the operating level until it settles (`--settle-*`), u0 is the settled
 //! command, then hold, step and record, repeated `--repeats` times one after the other on the
 //! same plant. Pacing is the plant's: in lockstep (the default) the emulator waits for each
@@ -55,6 +55,7 @@ pub struct TuneLinkArgs {
     /// plant; 7447 for an external one).
     #[arg(long)]
     pub port: Option<u16>,
+    /// Zenoh only: the key prefix of the rig (`<prefix>/sample`, `<prefix>/command`, ...).
     #[arg(long, default_value = wire::DEFAULT_PREFIX)]
     pub prefix: String,
     /// Zenoh only: how long to wait for the plant to appear and send its first sample.
@@ -64,24 +65,24 @@ pub struct TuneLinkArgs {
     /// silent for longer is an error naming its key.
     #[arg(long, default_value_t = 5.0)]
     pub sample_timeout_s: f64,
-    /// Zenoh only: hold before the step [s] (default 60, as in process).
+    /// Zenoh only: hold before the step, s (default 60, as in process).
     #[arg(long)]
     pub hold_s: Option<f64>,
-    /// Zenoh only: record after the step [s] (default 900, as in process).
+    /// Zenoh only: record after the step, s (default 900, as in process).
     #[arg(long)]
     pub record_s: Option<f64>,
-    /// Zenoh only, settle criterion: the window it looks at [s].
+    /// Zenoh only, settle criterion: the window it looks at, s.
     #[arg(long, default_value_t = 240.0)]
     pub settle_window_s: f64,
-    /// Zenoh only, settle criterion: |mean level of each third of the window - operating
-    /// level| at most [cm].
+    /// Zenoh only, settle criterion: largest |mean level of each third of the window -
+    /// operating level|, cm.
     #[arg(long, default_value_t = 0.005)]
     pub settle_band_cm: f64,
-    /// Zenoh only, settle criterion: mean command of the window's second half minus its first
-    /// at most [steps] (default: 0.25 % of the step).
+    /// Zenoh only, settle criterion: largest spread (max - min) of the mean commands of the
+    /// window's three thirds, steps (default: 0.25 % of the step).
     #[arg(long)]
     pub settle_drift_steps: Option<f64>,
-    /// Zenoh only, settle criterion: give up after this much closed loop [s].
+    /// Zenoh only, settle criterion: give up after this much closed loop, s.
     #[arg(long, default_value_t = 3600.0)]
     pub settle_max_s: f64,
     /// Zenoh only: the scenario's controller that brings the level to the operating level

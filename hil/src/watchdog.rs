@@ -45,6 +45,7 @@ pub enum SafeAction {
 pub struct WatchdogConfig {
     /// Control periods in a row without a valid command before the watchdog trips (>= 1).
     pub timeout_periods: u32,
+    /// What the drive does once tripped.
     pub action: SafeAction,
 }
 
@@ -60,9 +61,19 @@ pub enum TripCause {
 /// The watchdog's state (see the module doc).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum WatchState {
+    /// A valid command answered this period's sample in time: it is applied.
     Live,
-    Held { missed: u32 },
-    Tripped { cause: TripCause },
+    /// No valid command for `missed` periods in a row (fewer than the timeout): the last
+    /// applied command is held.
+    Held {
+        /// Periods in a row without a valid command, 1 to `timeout_periods - 1`.
+        missed: u32,
+    },
+    /// The safe state, until a valid command answers a sample again.
+    Tripped {
+        /// Why it tripped.
+        cause: TripCause,
+    },
 }
 
 /// Labels of [`Watchdog::code`], for the recording's `watchdog` column.
@@ -93,10 +104,12 @@ impl Watchdog {
         }
     }
 
+    /// The configuration in force (`timeout_periods` raised to at least 1).
     pub fn config(&self) -> WatchdogConfig {
         self.cfg
     }
 
+    /// The state of the last period (or after a peer loss).
     pub fn state(&self) -> WatchState {
         self.state
     }
@@ -145,10 +158,12 @@ impl Watchdog {
         self.peer_present = true;
     }
 
+    /// Whether the controller's liveliness token is there (as last reported).
     pub fn peer_present(&self) -> bool {
         self.peer_present
     }
 
+    /// Whether the watchdog is in the safe state.
     pub fn tripped(&self) -> bool {
         matches!(self.state, WatchState::Tripped { .. })
     }

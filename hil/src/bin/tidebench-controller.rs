@@ -1,6 +1,6 @@
-//! `controller`: one control law of a scenario behind Zenoh. It subscribes to SensorSamples on
-//! `<prefix>/sample`, drops (counting and logging) every frame that fails to decode or is a
-//! duplicate, stale or reordered sample, answers each new one with a Command on
+//! `tidebench-controller`: one control law of a scenario behind Zenoh. It subscribes to
+//! SensorSamples on `<prefix>/sample`, drops (counting and logging) every frame that fails to
+//! decode or is a duplicate, stale or reordered sample, answers each new one with a Command on
 //! `<prefix>/command` (express, real-time priority, blocking congestion control, echoing
 //! `sent_ns`), publishes its Status on `<prefix>/status` every second and when it stops, and
 //! declares the liveliness token `<prefix>/alive/controller`. It stops after answering the final

@@ -1,4 +1,4 @@
-//! `hil-flood`: a hostile local publisher for load tests (docs/hostile-input.md).
+//! `tidebench-flood`: a hostile local publisher for load tests (docs/hostile-input.md).
 //!
 //! It joins a rig's Zenoh router as a client (loopback only by default, like every tidebench
 //! process) and floods the rig's command and sample keys with a seeded mix of:

@@ -1,4 +1,4 @@
-//! `plant-emulator`: the emulated flume behind Zenoh. It runs the same loop as the in-process
+//! `tidebench-plant`: the emulated flume behind Zenoh. It runs the same loop as the in-process
 //! bench (`bench_rig::run::run_loop`) with a Zenoh controller link and a record sink: each
 //! period it publishes a SensorSample on `<prefix>/sample`, waits for the Command that answers
 //! it on `<prefix>/command`, applies it, and publishes the period's record on `<prefix>/record`
