@@ -37,7 +37,8 @@ impl FidelityArg {
 pub enum TransportArg {
     /// The controller is called directly (lockstep, deterministic).
     InProcess,
-    /// The plant-emulator and controller binaries over Zenoh on loopback (docs/hil.md).
+    /// The tidebench-plant and tidebench-controller binaries over Zenoh on loopback
+    /// (docs/hil.md).
     Zenoh,
 }
 

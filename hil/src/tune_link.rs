@@ -436,8 +436,8 @@ pub fn tune(sc: &Scenario, repeats: u32, a: &TuneLinkArgs) -> Result<Tuning, Ben
         .args(&args)
         .stdin(Stdio::null())
         .spawn()
-        .map_err(|e| setup(format!("starting plant-emulator: {e}")))?;
-        plant_child = Some(ChildGuard::new("plant-emulator", child));
+        .map_err(|e| setup(format!("starting tidebench-plant: {e}")))?;
+        plant_child = Some(ChildGuard::new("tidebench-plant", child));
         if a.zenoh_config.is_none() && !crate::wait_for_port(port, startup) {
             return Err(setup(format!(
                 "the plant emulator did not listen on tcp/127.0.0.1:{port} within {} s",

@@ -60,7 +60,7 @@ fn replay(sc: &Scenario, fidelity: Fidelity, commands: &[f64]) -> (Vec<f64>, Vec
         .unwrap()
         .with_fidelity(fidelity);
     let (mut state, _) = plant
-        .equilibrium(bench_rig::laws::initial_level_cm(&sc).unwrap(), 1)
+        .equilibrium(bench_rig::laws::initial_level_cm(sc).unwrap(), 1)
         .unwrap();
     let crest = plant
         .truth_channels()
