@@ -11,7 +11,7 @@ use crate::hydraulics::{Element, ElementKind, Network, ReservoirP, VolumeP};
 use crate::model::{line_col, Name, Num, RawModel, RawSea};
 use crate::plant::{ChannelInfo, Fidelity, Plant, Solver};
 use crate::saint_venant::{SaintVenantConfig, MAX_CELLS};
-use crate::sea::{Sea, SeaSpec, DEFAULT_CELLS};
+use crate::sea::{SeaSpec, DEFAULT_CELLS};
 use crate::sensors::{Sensor, SensorKind};
 
 /// Default laminar/turbulent transition head of an orifice, m.
@@ -516,8 +516,11 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
         uncertain: crate::uncertain::resolve(raw.uncertain.as_ref(), text, origin)?,
     };
     if let Some((spec, at)) = sea {
-        plant.sea =
-            Some(Sea::build(&plant, spec).map_err(|e| crate::sea::not_buildable(origin, at, &e))?);
+        plant.sea = Some(
+            plant
+                .sea_channel(spec)
+                .map_err(|e| crate::sea::not_buildable(origin, at, &e))?,
+        );
     }
     Ok(plant)
 }

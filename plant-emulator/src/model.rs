@@ -46,7 +46,7 @@ pub(crate) struct RawModel {
     #[serde(default)]
     pub sea: Option<RawSea>,
     #[serde(default)]
-    pub uncertain: Option<crate::uncertain::RawUncertain>,
+    pub uncertain: Option<RawUncertain>,
 }
 
 /// Component kinds, i.e. the allowed top-level tables (used to classify unknown kinds).
@@ -93,6 +93,10 @@ pub(crate) struct RawSea {
     #[serde(default)]
     pub cfl: Option<Num>,
 }
+
+/// `[uncertain]`: field path -> `[low, high]` bounds, each with its span (resolved and checked
+/// against the file by src/uncertain.rs).
+pub(crate) type RawUncertain = std::collections::BTreeMap<String, Spanned<toml::Value>>;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -13,9 +13,12 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::drive::{self, Drive, Pulses};
-use crate::error::PlantError;
+use crate::error::{ModelError, ModelErrorKind as K, PlantError};
 use crate::hydraulics::{weir_flow_m3_s, ElementKind, Network, Scratch};
-use crate::saint_venant::{BasinFault, SaintVenantBasin, SaintVenantState};
+use crate::saint_venant::{
+    BasinFault, SaintVenantBasin, SaintVenantConfig, SaintVenantState, SeaModelError,
+};
+use crate::sea::{Sea, SeaSpec};
 use crate::sensors::{quantise, DelayLine, Sensor, SensorKind};
 use crate::stepper::MotorState;
 use crate::{Seconds, Steps};
@@ -89,7 +92,7 @@ pub struct Plant {
     /// All parameters finite (false after scaling by a non-finite factor).
     pub(crate) finite: bool,
     /// The Saint-Venant channel in place of the two volumes (`[sea]`), `None` for the default.
-    pub(crate) sea: Option<crate::sea::Sea>,
+    pub(crate) sea: Option<Sea>,
     /// The fields the model file marks uncertain (`[uncertain]`, src/uncertain.rs).
     pub(crate) uncertain: Vec<crate::uncertain::UncertainField>,
 }
@@ -187,6 +190,21 @@ impl Plant {
     pub fn saint_venant(&self) -> Option<&SaintVenantBasin> {
         self.sea.as_ref().map(|s| &s.basin)
     }
+
+    /// Build the Saint-Venant channel that `spec` asks for from this plant's current areas,
+    /// orifice, weir and pumps (at load, and again after a parameter is scaled).
+    pub(crate) fn sea_channel(&self, spec: SeaSpec) -> Result<Sea, SeaModelError> {
+        let base = SaintVenantConfig {
+            manning_n_s_m13: spec.manning_n_s_m13,
+            cfl: spec.cfl,
+            ..SaintVenantConfig::default()
+        };
+        let cfg = SaintVenantConfig::with_total_cells(self, spec.cells, base)?;
+        Ok(Sea {
+            spec,
+            basin: SaintVenantBasin::from_plant(self, cfg)?,
+        })
+    }
     /// Drive fidelity.
     pub fn fidelity(&self) -> Fidelity {
         self.fidelity
@@ -266,6 +284,42 @@ impl Plant {
                 }
                 _ => None,
             })
+    }
+
+    /// The plant with sensor `name`'s transport delay set to `delay_s` \[s\] (the delay model:
+    /// src/sensors.rs). Errors on an unknown sensor or a delay that is negative or not finite.
+    pub fn with_sensor_delay(&self, name: &str, delay_s: f64) -> Result<Plant, ModelError> {
+        let mut p = self.clone();
+        let Some(s) = p.sensors.iter_mut().find(|s| s.name == name) else {
+            return Err(ModelError::new(
+                K::UnknownParameter,
+                "with_sensor_delay",
+                None,
+                format!("{name}.delay_s"),
+                "the name of a sensor of the model",
+                "no such sensor",
+            ));
+        };
+        if !(delay_s.is_finite() && delay_s >= 0.0) {
+            return Err(ModelError::new(
+                K::InvalidValue,
+                "with_sensor_delay",
+                None,
+                format!("{name}.delay_s"),
+                "a transport delay >= 0 in s",
+                format!("{delay_s:?}"),
+            ));
+        }
+        s.delay_s = delay_s;
+        Ok(p)
+    }
+
+    /// The transport delay of sensor `name` \[s\], if there is such a sensor.
+    pub fn sensor_delay_s(&self, name: &str) -> Option<f64> {
+        self.sensors
+            .iter()
+            .find(|s| s.name == name)
+            .map(|s| s.delay_s)
     }
 
     fn state_with(&self, level_m: f64, steps: i64, seed: u64, from_model: bool) -> PlantState {
@@ -482,7 +536,7 @@ impl Plant {
             state.travel_mm = rotor / d.steps_per_mm;
             if let (Some(sea), Some(cells)) = (&self.sea, &mut state.cells) {
                 if let Err(f) = crate::sea::substep(
-                    self,
+                    &self.net,
                     &sea.basin,
                     cells,
                     &mut state.level_m,

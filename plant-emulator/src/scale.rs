@@ -156,7 +156,7 @@ impl Plant {
         // rebuild it from the scaled plant (a non-finite plant keeps the old one and refuses to
         // step anyway).
         if let (Some(sea), true) = (&p.sea, p.finite) {
-            let rebuilt = crate::sea::Sea::build(&p, sea.spec).map_err(|e| {
+            let rebuilt = p.sea_channel(sea.spec).map_err(|e| {
                 ModelError::new(
                     K::InvalidValue,
                     "with_scaled_parameter",

@@ -18,10 +18,9 @@
 //! allocates after the state is built.
 
 use crate::error::{ModelError, ModelErrorKind as K};
-use crate::hydraulics::ElementKind;
-use crate::plant::Plant;
+use crate::hydraulics::{ElementKind, Network};
 use crate::saint_venant::{
-    BasinFault, BoundaryVolumes, SaintVenantBasin, SaintVenantConfig, SaintVenantState,
+    BasinFault, BoundaryVolumes, SaintVenantBasin, SaintVenantState, SeaModelError,
 };
 
 /// Default total cell count of `[sea] model = "saint-venant"`: the offline cross-check's 16
@@ -36,34 +35,18 @@ pub(crate) struct SeaSpec {
     pub cfl: f64,
 }
 
-/// The channel in use, with the spec it was built from.
+/// The channel in use, with the spec it was built from (`Plant::sea_channel` builds it).
 #[derive(Clone, Debug)]
 pub(crate) struct Sea {
     pub spec: SeaSpec,
     pub basin: SaintVenantBasin,
 }
 
-impl Sea {
-    /// Build the channel for `plant`'s current areas, orifice, weir and pumps.
-    pub fn build(plant: &Plant, spec: SeaSpec) -> Result<Sea, crate::saint_venant::SeaModelError> {
-        let base = SaintVenantConfig {
-            manning_n_s_m13: spec.manning_n_s_m13,
-            cfl: spec.cfl,
-            ..SaintVenantConfig::default()
-        };
-        let cfg = SaintVenantConfig::with_total_cells(plant, spec.cells, base)?;
-        Ok(Sea {
-            spec,
-            basin: SaintVenantBasin::from_plant(plant, cfg)?,
-        })
-    }
-}
-
 /// The `ModelError` of a `[sea]` choice the plant cannot take.
 pub(crate) fn not_buildable(
     origin: &str,
     line_col: Option<(usize, usize)>,
-    e: &crate::saint_venant::SeaModelError,
+    e: &SeaModelError,
 ) -> ModelError {
     ModelError::new(
         K::InvalidValue,
@@ -77,11 +60,12 @@ pub(crate) fn not_buildable(
 }
 
 /// One hydraulic sub-step of length `h_s` of the channel, the crest moving linearly from
-/// `travel0_m` to `travel1_m`, with the plant's bookkeeping: levels per volume (the
-/// probes' cells), reservoirs, element flows and transferred volumes. `Err` names the fault.
+/// `travel0_m` to `travel1_m`, with the plant's bookkeeping over its network `net`: levels per
+/// volume (the probes' cells), reservoirs, element flows and transferred volumes. `Err` names
+/// the fault.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn substep(
-    plant: &Plant,
+    net: &Network,
     basin: &SaintVenantBasin,
     cells: &mut SaintVenantState,
     level_m: &mut [f64],
@@ -93,8 +77,8 @@ pub(crate) fn substep(
     travel1_m: f64,
     h_s: f64,
 ) -> Result<(), BasinFault> {
-    let nv = plant.net.volumes.len();
-    let elements = &plant.net.elements;
+    let nv = net.volumes.len();
+    let elements = &net.elements;
     // A pump does not draw from an empty reservoir.
     let dry = elements.iter().any(|e| {
         matches!(e.kind, ElementKind::Pump { .. })

@@ -111,49 +111,6 @@ pub(crate) fn quantise(v: f64, resolution: f64) -> f64 {
     }
 }
 
-impl crate::plant::Plant {
-    /// The plant with sensor `name`'s transport delay set to `delay_s` (module doc). Errors on
-    /// an unknown sensor or a delay that is negative or not finite.
-    pub fn with_sensor_delay(
-        &self,
-        name: &str,
-        delay_s: f64,
-    ) -> Result<crate::plant::Plant, crate::error::ModelError> {
-        use crate::error::{ModelError, ModelErrorKind as K};
-        let mut p = self.clone();
-        let Some(s) = p.sensors.iter_mut().find(|s| s.name == name) else {
-            return Err(ModelError::new(
-                K::UnknownParameter,
-                "with_sensor_delay",
-                None,
-                format!("{name}.delay_s"),
-                "the name of a sensor of the model",
-                "no such sensor",
-            ));
-        };
-        if !(delay_s.is_finite() && delay_s >= 0.0) {
-            return Err(ModelError::new(
-                K::InvalidValue,
-                "with_sensor_delay",
-                None,
-                format!("{name}.delay_s"),
-                "a transport delay >= 0 in s",
-                format!("{delay_s:?}"),
-            ));
-        }
-        s.delay_s = delay_s;
-        Ok(p)
-    }
-
-    /// The transport delay of sensor `name` \[s\], if there is such a sensor.
-    pub fn sensor_delay_s(&self, name: &str) -> Option<f64> {
-        self.sensors
-            .iter()
-            .find(|s| s.name == name)
-            .map(|s| s.delay_s)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::DelayLine;

@@ -17,15 +17,8 @@
 //! numeric field the file has, the bounds are finite with `low < high`, and the file's value
 //! lies within them; otherwise a [`ModelError`] naming the file, the entry's line and the path.
 
-use std::collections::BTreeMap;
-
-use toml::Spanned;
-
 use crate::error::{ModelError, ModelErrorKind as K};
-use crate::model::line_col;
-
-/// The raw `[uncertain]` table: path -> bounds, each with its span.
-pub(crate) type RawUncertain = BTreeMap<String, Spanned<toml::Value>>;
+use crate::model::{line_col, RawUncertain};
 
 /// One field the model file marks uncertain.
 #[derive(Clone, Debug, PartialEq)]
