@@ -5,7 +5,7 @@
 
 use serde::Serialize;
 
-use crate::model::Param;
+use crate::param::Param;
 
 /// Which effect.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]

@@ -14,7 +14,8 @@
 use crate::effects::{self, Effect, EffectKind};
 use crate::error::{DiagnoseError, SimError};
 use crate::localise;
-use crate::model::{ChannelSpec, Experiment, Param, Rig};
+use crate::model::{ChannelSpec, Experiment, Rig};
+use crate::param::Param;
 
 /// Units of the drive voltage `u` (`vir`, V).
 const VOLTS: &[(&str, f64)] = &[("V", 1.0)];

@@ -23,7 +23,9 @@ use crate::effects::{self, Effect};
 use crate::error::SimError;
 use crate::lm::{self, LmOptions};
 use crate::localise::autocorr_time;
-use crate::model::{Param, Rig};
+use crate::par::par_map;
+use crate::param::Param;
+use crate::problem::Problem;
 
 /// A fitted parameter with its 95 % confidence interval.
 #[derive(Clone, Debug, Serialize)]
@@ -119,107 +121,9 @@ impl Default for EngineOptions {
     }
 }
 
-/// Per-sample weighted residuals of a structure: `(train, heldout)` as flat vectors, plus per
-/// channel (train, heldout) residuals.
-pub struct Residuals {
-    /// Weighted training residuals.
-    pub train_w: Vec<f64>,
-    /// Weighted squared held-out residual per held-out sample (summed over channels).
-    pub heldout_w2: Vec<f64>,
-    /// Raw residual `sim - meas` per experiment, channel, sample (NaN where no measurement).
-    pub raw: Vec<Vec<Vec<f64>>>,
-}
-
-/// The problem: a rig, its measurements and channel weights.
-pub struct Problem<'a> {
-    /// The family on its data.
-    pub rig: &'a dyn Rig,
-    /// What each residual compares against.
-    pub meas: Vec<Vec<Vec<f64>>>,
-    /// Weight per channel (1 / noise scale).
-    pub weights: Vec<f64>,
-}
-
-impl<'a> Problem<'a> {
-    /// Set up with channel weights from a robust noise estimate of each channel
-    /// (median absolute second difference / 0.6745 / sqrt 6, floored at 1e-6 of the range).
-    pub fn new(rig: &'a dyn Rig) -> Self {
-        let meas = rig.measured();
-        let nc = rig.channels().len();
-        let weights = (0..nc)
-            .map(|c| {
-                let mut d2 = Vec::new();
-                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-                for ex in &meas {
-                    let y = &ex[c];
-                    for k in 2..y.len() {
-                        let v = y[k] - 2.0 * y[k - 1] + y[k - 2];
-                        if v.is_finite() {
-                            d2.push(v.abs());
-                        }
-                        lo = lo.min(y[k]);
-                        hi = hi.max(y[k]);
-                    }
-                }
-                d2.sort_by(|a, b| a.total_cmp(b));
-                let med = d2.get(d2.len() / 2).copied().unwrap_or(1.0);
-                let s = (med / 0.6745 / 6f64.sqrt())
-                    .max(1e-6 * (hi - lo).abs())
-                    .max(1e-12);
-                1.0 / s
-            })
-            .collect();
-        Self { rig, meas, weights }
-    }
-
-    /// Weight each channel by the inverse of its noise `sigma` (estimated from the data).
-    pub fn reweight(&mut self, sigma: &[f64]) {
-        for (w, s) in self.weights.iter_mut().zip(sigma) {
-            if s.is_finite() && *s > 0.0 {
-                *w = 1.0 / s;
-            }
-        }
-    }
-
-    /// Simulate and form residuals.
-    pub fn residuals(&self, effects: &[Effect], theta: &[f64]) -> Result<Residuals, SimError> {
-        let mut sim = Vec::new();
-        self.rig.simulate(effects, theta, &mut sim)?;
-        let mut train_w = Vec::new();
-        let mut heldout_w2 = Vec::new();
-        let mut raw = Vec::new();
-        for (e, ex) in self.rig.experiments().iter().enumerate() {
-            let re: Vec<Vec<f64>> = sim[e]
-                .iter()
-                .zip(&self.meas[e])
-                .take(self.weights.len())
-                .map(|(sc, mc)| sc.iter().zip(mc).map(|(s, m)| s - m).collect())
-                .collect();
-            for (k, &is_train) in ex.train.iter().enumerate() {
-                let mut acc = 0.0;
-                for (rc, w) in re.iter().zip(&self.weights) {
-                    let v = rc[k];
-                    if v.is_finite() {
-                        if is_train {
-                            train_w.push(v * w);
-                        } else {
-                            acc += (v * w).powi(2);
-                        }
-                    }
-                }
-                if !is_train {
-                    heldout_w2.push(acc);
-                }
-            }
-            raw.push(re);
-        }
-        Ok(Residuals {
-            train_w,
-            heldout_w2,
-            raw,
-        })
-    }
-
+/// The fits of a structure on the problem: quick screened starts, then the polish to
+/// convergence, with the intervals and scores of the fitted model.
+impl Problem<'_> {
     /// Fit the structure starting from `theta0` (multi-start over the last effect's starts):
     /// [`Problem::screen`], then [`Problem::polish`].
     pub fn fit(
@@ -384,29 +288,6 @@ impl<'a> Problem<'a> {
             aic: n * (sse / n).max(1e-300).ln() + 2.0 * k,
             corr: f.corr,
         })
-    }
-
-    /// Per-channel (train, held-out) RMS of the raw residual.
-    pub fn channel_rms(&self, r: &Residuals) -> (Vec<f64>, Vec<f64>) {
-        let nc = self.weights.len();
-        let mut acc = vec![[0.0f64; 4]; nc];
-        for (e, ex) in self.rig.experiments().iter().enumerate() {
-            for (c, a) in acc.iter_mut().enumerate() {
-                for k in 0..ex.len() {
-                    let v = r.raw[e][c][k];
-                    if v.is_finite() {
-                        let i = if ex.train[k] { 0 } else { 2 };
-                        a[i] += v * v;
-                        a[i + 1] += 1.0;
-                    }
-                }
-            }
-        }
-        let f = |s: f64, n: f64| if n > 0.0 { (s / n).sqrt() } else { f64::NAN };
-        (
-            acc.iter().map(|a| f(a[0], a[1])).collect(),
-            acc.iter().map(|a| f(a[2], a[3])).collect(),
-        )
     }
 }
 
@@ -677,39 +558,4 @@ pub fn ladder(p: &Problem, baseline: &FittedModel, o: EngineOptions) -> Result<C
         });
     }
     Ok((rungs, Vec::new()))
-}
-
-/// Map `f` over `items` on up to `threads` scoped threads, keeping order. Items are handed out
-/// one at a time from a shared counter (fits differ in cost by an order of magnitude: an effect
-/// with a grid of starting points against one without), so no thread idles while another
-/// still holds a queue; each result lands in its item's slot, so the output does not depend on
-/// the schedule.
-pub fn par_map<T: Sync, R: Send, F: Fn(&T) -> R + Sync>(
-    items: &[T],
-    threads: usize,
-    f: F,
-) -> Vec<R> {
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    use std::sync::Mutex;
-    let threads = threads.max(1).min(items.len().max(1));
-    let next = AtomicUsize::new(0);
-    let out: Mutex<Vec<Option<R>>> = Mutex::new((0..items.len()).map(|_| None).collect());
-    std::thread::scope(|s| {
-        for _ in 0..threads {
-            s.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(it) = items.get(i) else { break };
-                let r = f(it);
-                // a poisoned lock means another worker panicked; the scope re-raises that
-                if let Ok(mut o) = out.lock() {
-                    o[i] = Some(r);
-                }
-            });
-        }
-    });
-    out.into_inner()
-        .unwrap_or_else(|e| e.into_inner())
-        .into_iter()
-        .map(|r| r.expect("every slot filled by a worker"))
-        .collect()
 }

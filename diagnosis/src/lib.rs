@@ -3,8 +3,10 @@
 //! a ladder of improved models on held-out data, and write the report, the improved model file
 //! and the plots.
 //!
-//! Code map: [`model`] (the family interface), [`effects`] (the library at the ports),
+//! Code map: [`model`] (the family interface), [`param`] (named, bounded parameters),
+//! [`effects`] (the library at the ports), [`problem`] (the weighted residuals a fit works on),
 //! [`lm`] (Levenberg-Marquardt, nalgebra), [`engine`] (recalibration, ladder, selection),
+//! [`screen`] (the ladder's quick screen of candidates), [`par`] (the parallel map),
 //! [`localise`] (regimes, bands, whiteness), [`recording`] (CSV, mapping, units, gaps),
 //! [`tanks`], [`emps`] (families), [`report`] (report, summary, files).
 #![forbid(unsafe_code)]
@@ -20,6 +22,9 @@ pub mod lm;
 pub mod localise;
 pub mod model;
 pub mod noise;
+pub mod par;
+pub mod param;
+pub mod problem;
 pub mod recording;
 pub mod report;
 pub mod screen;
@@ -257,6 +262,8 @@ pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
         &text,
         t0,
     )?;
-    report.test = test.map(|t| t.score(&report)).transpose()?;
+    report.test = test
+        .map(|t| t.score(report.final_model(), &report.baseline))
+        .transpose()?;
     Ok(report)
 }

@@ -1,64 +1,11 @@
-//! The grey-box model interface shared by the three rig families: named, bounded parameters,
-//! recorded experiments, and the [`Rig`] trait a family implements.
+//! The grey-box model interface shared by the three rig families: recorded experiments and the
+//! [`Rig`] trait a family implements (its parameters are [`Param`]s).
 
 use serde::Serialize;
 
 use crate::effects::Effect;
 use crate::error::SimError;
-
-/// One named physical parameter with its box and, for an effect parameter, its null value
-/// (where the effect vanishes).
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct Param {
-    /// Name with unit suffix, e.g. `discharge_coefficient` or `backlash_mm`.
-    pub name: String,
-    /// Unit, e.g. `mm`, `-`.
-    pub unit: &'static str,
-    /// Current (or nominal) value.
-    pub value: f64,
-    /// Lower bound.
-    pub lo: f64,
-    /// Upper bound.
-    pub hi: f64,
-    /// Whether the fit may move it.
-    pub free: bool,
-    /// Forward-difference step of its Jacobian column, relative to the box width (1e-6; larger
-    /// for a parameter whose effect is quantised, like a pulse generator's integer steps).
-    #[serde(skip)]
-    pub fd_step: f64,
-}
-
-impl Param {
-    /// A free parameter.
-    pub fn free(name: &str, unit: &'static str, value: f64, lo: f64, hi: f64) -> Self {
-        Self {
-            name: name.to_string(),
-            unit,
-            value,
-            lo,
-            hi,
-            free: true,
-            fd_step: 1e-6,
-        }
-    }
-    /// The same parameter with a relative finite-difference step `rel` (of its box width).
-    pub fn with_fd_step(mut self, rel: f64) -> Self {
-        self.fd_step = rel;
-        self
-    }
-    /// A fixed parameter.
-    pub fn fixed(name: &str, unit: &'static str, value: f64) -> Self {
-        Self {
-            name: name.to_string(),
-            unit,
-            value,
-            lo: value,
-            hi: value,
-            free: false,
-            fd_step: 1e-6,
-        }
-    }
-}
+use crate::param::Param;
 
 /// One recorded experiment: a common time base, the input, the measured channels, and which
 /// samples are training data (the rest are held out). `segment_starts` lists the sample indices

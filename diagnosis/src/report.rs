@@ -6,11 +6,13 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::engine::{self, EngineOptions, FittedModel, Problem, Rung};
+use crate::engine::{self, EngineOptions, FittedModel, Rung};
 use crate::error::DiagnoseError;
 use crate::localise::{self, ChannelLocalisation};
 use crate::model::Rig;
 use crate::noise::{self, NoiseEstimate};
+use crate::problem::{Problem, Residuals};
+use crate::untouched::TestReport;
 use crate::verdict::{self, ChannelFit, Mismatch, Verdict, CONSISTENT_NOISE_UNITS};
 
 /// Correlation of an effect's leading estimate with a recalibrated field's above which the
@@ -98,7 +100,7 @@ pub struct Report {
     /// Wall time of the diagnosis [s].
     pub wall_time_s: f64,
     /// The untouched test experiment's scores, when the request names one.
-    pub test: Option<crate::untouched::TestReport>,
+    pub test: Option<TestReport>,
     /// Held-out residuals before/after per channel (for the plots), `(t_s, before, after)`.
     #[serde(skip)]
     pub plot: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)>,
@@ -138,7 +140,7 @@ fn describe(m: &FittedModel, n_base: usize) -> Vec<String> {
 
 /// Each channel's noise from the residual `res` of the recalibrated model (module
 /// [`crate::noise`]); channel 0, the controlled output, is not cleaned of the input.
-fn estimate_noise(rig: &dyn Rig, res: &engine::Residuals) -> Vec<NoiseEstimate> {
+fn estimate_noise(rig: &dyn Rig, res: &Residuals) -> Vec<NoiseEstimate> {
     (0..rig.channels().len())
         .map(|c| {
             let mut segs: Vec<(&[f64], &[f64])> = Vec::new();
@@ -159,7 +161,7 @@ fn estimate_noise(rig: &dyn Rig, res: &engine::Residuals) -> Vec<NoiseEstimate> 
 }
 
 /// Localise the residual `res` on every channel (all experiments joined).
-fn localise_all(rig: &dyn Rig, p: &Problem, res: &engine::Residuals) -> Vec<ChannelLocalisation> {
+fn localise_all(rig: &dyn Rig, p: &Problem, res: &Residuals) -> Vec<ChannelLocalisation> {
     let chans = rig.channels();
     let mut out = Vec::new();
     for (c, ch) in chans.iter().enumerate() {
@@ -371,6 +373,15 @@ pub fn build(
 }
 
 impl Report {
+    /// The final model: the ladder's last rung, or the recalibrated baseline when the ladder is
+    /// empty (the structure and values of the improved model file).
+    pub fn final_model(&self) -> &FittedModel {
+        self.ladder
+            .last()
+            .map(|r| &r.model)
+            .unwrap_or(&self.baseline)
+    }
+
     /// A few lines for the terminal.
     pub fn terminal_summary(&self) -> String {
         let mut s = String::new();

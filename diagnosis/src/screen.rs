@@ -15,8 +15,9 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::effects::Effect;
-use crate::engine::{par_map, Problem};
-use crate::model::Param;
+use crate::par::par_map;
+use crate::param::Param;
+use crate::problem::Problem;
 
 /// A candidate's best starting point and the cost the screen predicts from it.
 #[derive(Clone, Debug)]

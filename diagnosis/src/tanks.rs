@@ -13,7 +13,8 @@
 use crate::effects::{self, Effect, EffectKind};
 use crate::error::{DiagnoseError, SimError};
 use crate::localise;
-use crate::model::{ChannelSpec, Experiment, Param, Rig};
+use crate::model::{ChannelSpec, Experiment, Rig};
+use crate::param::Param;
 
 /// Nominal parameter values of a tanks model file.
 #[derive(Clone, Debug)]

@@ -23,7 +23,6 @@ use serde::Serialize;
 use crate::engine::FittedModel;
 use crate::error::DiagnoseError;
 use crate::model::{Experiment, Rig};
-use crate::report::Report;
 use crate::{emps, tanks, Request};
 
 /// What "untouched" means, written into every test section.
@@ -114,16 +113,15 @@ pub fn prepare(
 }
 
 impl Prepared {
-    /// Simulate the report's final model (its last rung, or the baseline when the ladder is
-    /// empty) and its recalibrated baseline once on the test experiment.
-    pub fn score(&self, report: &Report) -> Result<TestReport, DiagnoseError> {
-        let last = report
-            .ladder
-            .last()
-            .map(|r| &r.model)
-            .unwrap_or(&report.baseline);
-        let fin = score(self.rig.as_ref(), self.experiment, last)?;
-        let base = score(self.rig.as_ref(), self.experiment, &report.baseline)?;
+    /// Simulate the final model (`Report::final_model`: the last rung, or the baseline when the
+    /// ladder is empty) and the recalibrated `baseline` once on the test experiment.
+    pub fn score(
+        &self,
+        final_model: &FittedModel,
+        baseline: &FittedModel,
+    ) -> Result<TestReport, DiagnoseError> {
+        let fin = score(self.rig.as_ref(), self.experiment, final_model)?;
+        let base = score(self.rig.as_ref(), self.experiment, baseline)?;
         Ok(TestReport {
             recording: self.recording.clone(),
             columns: self.columns.clone(),
@@ -132,7 +130,7 @@ impl Prepared {
             measured_rms: fin.measured_rms,
             rms_baseline: base.rms,
             rms_final: fin.rms,
-            final_effects: last
+            final_effects: final_model
                 .effects
                 .iter()
                 .map(|x| format!("{} at {}", x.name(), x.place))

@@ -108,8 +108,9 @@ fn tanks_on_uest_last_30_percent_held_out() -> diagnosis::tanks::Tanks {
 /// tests as the ladder's first round, on the same split (the last 30 % of uEst/yEst held out).
 #[test]
 fn cascaded_tanks_no_first_rung_candidate_meets_the_rule_on_the_last_30_percent_of_uest() {
-    use diagnosis::engine::{self, null_excluded, paired_z, EngineOptions, Problem};
+    use diagnosis::engine::{self, null_excluded, paired_z, EngineOptions};
     use diagnosis::model::Rig;
+    use diagnosis::problem::Problem;
     let rig = tanks_on_uest_last_30_percent_held_out();
     let p = Problem::new(&rig);
     let o = EngineOptions::default();

@@ -6,7 +6,7 @@
 use plant_emulator::UncertainField;
 
 use crate::error::DiagnoseError;
-use crate::model::Param;
+use crate::param::Param;
 
 /// Finite-difference step of the drive's rate and ramp time, relative to their bounds' width:
 /// the pulse generator counts whole steps, so a change of 1e-6 of the box (0.008 steps/s of

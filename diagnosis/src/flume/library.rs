@@ -9,7 +9,7 @@
 //! place names both.
 
 use crate::effects::{Effect, EffectKind};
-use crate::model::Param;
+use crate::param::Param;
 
 /// What the library needs to know of the rig and its data.
 pub struct LibraryContext {

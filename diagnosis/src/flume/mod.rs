@@ -26,7 +26,8 @@ use self::library::LibraryContext;
 use crate::effects::{self, Effect, EffectKind};
 use crate::error::{DiagnoseError, SimError};
 use crate::localise;
-use crate::model::{ChannelSpec, Experiment, Param, Rig};
+use crate::model::{ChannelSpec, Experiment, Rig};
+use crate::param::Param;
 
 /// Which optional sensors the recording maps (the inlet probe always is).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
