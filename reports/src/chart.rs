@@ -7,8 +7,11 @@ use std::path::{Path, PathBuf};
 
 /// One series of a chart.
 pub struct Series<'a> {
+    /// Legend entry.
     pub name: &'a str,
+    /// Abscissae, in the unit of the chart's `x_label`.
     pub x: &'a [f64],
+    /// Ordinates, one per abscissa, in the unit of the chart's `y_label`.
     pub y: &'a [f64],
     /// Draw points instead of a line (for scatter plots such as velocity-stage).
     pub points: bool,
@@ -16,9 +19,13 @@ pub struct Series<'a> {
 
 /// A chart: title, axis labels with units, series.
 pub struct Chart<'a> {
+    /// Caption above the plot; also names the chart in a [`ChartError`].
     pub title: &'a str,
+    /// Horizontal axis label with its unit, e.g. `t [s]`.
     pub x_label: &'a str,
+    /// Vertical axis label with its unit, e.g. `level [cm]`.
     pub y_label: &'a str,
+    /// The series drawn, in legend order (colours cycle after six).
     pub series: Vec<Series<'a>>,
 }
 
@@ -26,7 +33,9 @@ pub struct Chart<'a> {
 #[derive(Debug, thiserror::Error)]
 #[error("chart `{title}`: {message}")]
 pub struct ChartError {
+    /// Title of the chart that failed.
     pub title: String,
+    /// What went wrong (plotters' or the file system's message).
     pub message: String,
 }
 

@@ -7,7 +7,10 @@ use std::path::Path;
 /// A recording as columns.
 #[derive(Debug, Clone, Default)]
 pub struct Columns {
+    /// Column names from the header line, in file order.
     pub names: Vec<String>,
+    /// One vector per column (same order as `names`), one value per data row; NaN for a cell
+    /// that is not a number.
     pub data: Vec<Vec<f64>>,
     index: HashMap<String, usize>,
 }
@@ -15,19 +18,31 @@ pub struct Columns {
 /// Why a recording could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum ColumnsError {
+    /// The file could not be read.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: String,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
+    /// The text has no header line.
     #[error("{path}: empty file, expected a header line")]
-    Empty { path: String },
+    Empty {
+        /// The file (or the origin given to [`Columns::parse`]).
+        path: String,
+    },
+    /// A data row has a different number of cells than the header.
     #[error("{path}:{line}: {found} cells, the header has {expected}")]
     Ragged {
+        /// The file (or the origin given to [`Columns::parse`]).
         path: String,
+        /// 1-based line number of the row.
         line: usize,
+        /// Cells in that row.
         found: usize,
+        /// Cells in the header.
         expected: usize,
     },
 }

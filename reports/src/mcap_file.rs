@@ -25,7 +25,9 @@ pub struct McapExtras {
 /// What was written.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct McapStats {
+    /// Channels written: one per column besides the time column and the all-text ones.
     pub channels: usize,
+    /// Messages written over all channels (one per placed row and channel).
     pub messages: u64,
     /// Values that were not finite (written as null).
     pub non_finite: u64,
@@ -37,7 +39,9 @@ pub struct McapStats {
 #[derive(Debug, thiserror::Error)]
 #[error("{path}: {message}")]
 pub struct McapError {
+    /// The MCAP file.
     pub path: String,
+    /// What went wrong (the writer's or the file system's message).
     pub message: String,
 }
 

@@ -24,22 +24,31 @@ use wire::{Seconds, Steps};
 /// The metrics of one run. Field names carry their units.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrackingMetrics {
-    /// Length of the run over which the integrals were taken.
+    /// Length of the run over which the integrals were taken \[s\].
     pub run_length_s: f64,
-    /// Start of the "after transient" window.
+    /// Start of the "after transient" window \[s from the start of the run\].
     pub transient_s: f64,
     /// Number of control periods accumulated.
     pub samples: u64,
+    /// Integral of time times squared error, `sum t_k e_k^2 h` \[cm^2 s^2\].
     pub itse_cm2_s2: f64,
+    /// Integral of squared error, `sum e_k^2 h` \[cm^2 s\].
     pub ise_cm2_s: f64,
+    /// Integral of absolute error, `sum |e_k| h` \[cm s\].
     pub iae_cm_s: f64,
+    /// Integral of time times absolute error, `sum t_k |e_k| h` \[cm s^2\].
     pub itae_cm_s2: f64,
+    /// RMS of the error over the whole run, `sqrt(ISE / T)` \[cm\].
     pub rms_error_cm: f64,
+    /// Largest absolute error over the whole run \[cm\].
     pub max_abs_error_cm: f64,
+    /// Largest absolute error from `transient_s` on \[cm\].
     pub max_abs_error_after_transient_cm: f64,
-    /// RMS over the window after the transient.
+    /// RMS over the window after the transient \[cm\].
     pub rms_error_after_transient_cm: f64,
+    /// Total variation of the command, `sum |u_k - u_(k-1)|` \[steps travelled\].
     pub tv_u_steps: f64,
+    /// Direction reversals of the command (sign changes of `u_k - u_(k-1)`, zero moves skipped).
     pub reversals: u64,
     /// Samples whose error was not finite; they are excluded from the sums and counted here.
     pub non_finite_errors: u64,

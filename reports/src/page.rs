@@ -12,10 +12,15 @@ use std::path::{Path, PathBuf};
 /// Names of the recording columns the figures use (the bench knows them; this crate does not).
 #[derive(Clone, Debug)]
 pub struct ColumnNames {
+    /// Time since the start of the run, s.
     pub t: String,
+    /// Reference level yr, cm.
     pub reference: String,
+    /// Measured controlled level y (the sensor reading the controller saw), cm.
     pub measured: String,
+    /// Tracking error e = yr - y, cm.
     pub error: String,
+    /// Command sent to the weir drive, steps.
     pub command: String,
     /// Noise-free controlled level, if the recording has one.
     pub true_level: Option<String>,
@@ -27,23 +32,34 @@ pub struct ColumnNames {
 
 /// One controller's part of the page.
 pub struct ControllerView<'a> {
+    /// Controller name: its legend entry and its row of the metrics table.
     pub name: &'a str,
     /// Recording file name, relative to the output folder.
     pub recording: &'a str,
+    /// The run's tracking metrics, shown in its row of the table.
     pub metrics: &'a TrackingMetrics,
+    /// Outcome of the threshold checks: `pass`, `FAIL` (also the cell's CSS class) or `-`.
     pub verdict: &'a str,
+    /// Remarks listed under the table, one bullet each (e.g. the paper's figure, an early stop).
     pub notes: Vec<String>,
 }
 
 /// The page.
 pub struct RunView<'a> {
+    /// Page title and heading (the scenario's name).
     pub title: &'a str,
+    /// Line under the heading (model, control period, run length, seed, ...).
     pub subtitle: String,
+    /// Which recording columns the figures read.
     pub columns: ColumnNames,
     /// Effective inlet area Af, m^2, to turn the inlet flow into a velocity.
     pub inlet_area_m2: Option<f64>,
+    /// Start of the after-transient window, s: the velocity-stage plot and ps use only the
+    /// samples from then on.
     pub transient_s: f64,
+    /// One entry per controller run, in table and legend order.
     pub controllers: Vec<ControllerView<'a>>,
+    /// Paragraphs at the end of the page (e.g. the comparisons between controllers).
     pub footer_lines: Vec<String>,
     /// HIL runs: per controller, round-trip percentiles as (nines, us) points, where nines =
     /// -log10(1 - q) (1 = p90, 2 = p99, 3 = p99.9) and the maximum is drawn at 4.
@@ -53,7 +69,9 @@ pub struct RunView<'a> {
 /// What was written.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct RunReport {
+    /// The page, `<out_dir>/report.html`.
     pub html: PathBuf,
+    /// Every figure file written, the SVG and the PNG of each.
     pub figures: Vec<PathBuf>,
     /// Per controller: ps = peak flood velocity / peak ebb velocity at the inlet, after the
     /// transient (> 1 flood dominated).
@@ -63,16 +81,22 @@ pub struct RunReport {
 /// Failure to write the report.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
+    /// A recording could not be read back.
     #[error(transparent)]
     Columns(#[from] ColumnsError),
+    /// A figure could not be drawn or written.
     #[error(transparent)]
     Chart(#[from] ChartError),
+    /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: String,
+        /// The operating system's error.
         #[source]
         source: std::io::Error,
     },
+    /// A recording lacks a column the figures need: (recording, column).
     #[error("recording {0}: no column `{1}`")]
     MissingColumn(String, String),
 }

@@ -7,14 +7,19 @@ use std::fmt::Write;
 /// One row of the suite.
 #[derive(Clone, Debug)]
 pub struct SuiteCase {
+    /// Scenario name: the JUnit testsuite the case belongs to.
     pub scenario: String,
     /// Controller name, or `compare: ...` for a ratio between controllers.
     pub case: String,
+    /// Whether every threshold of the case held.
     pub passed: bool,
     /// One line per broken threshold.
     pub failures: Vec<String>,
+    /// Wall-clock time the case took, s.
     pub wall_time_s: f64,
+    /// The run's ITSE, cm^2 s^2 (`None` for a comparison).
     pub itse_cm2_s2: Option<f64>,
+    /// The run's largest absolute error after the transient, cm (`None` for a comparison).
     pub max_abs_error_after_transient_cm: Option<f64>,
     /// The run's report page, relative to the index.
     pub report_href: Option<String>,

@@ -5,7 +5,9 @@ use std::fmt::Write;
 
 /// One row of the table.
 pub struct Row<'a> {
+    /// Controller name, the row's first cell.
     pub controller: &'a str,
+    /// The run's tracking metrics.
     pub metrics: &'a TrackingMetrics,
     /// The paper's ITSE for this reference and controller, when it reports one.
     pub paper_itse_cm2_s2: Option<f64>,
