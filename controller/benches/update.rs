@@ -6,7 +6,7 @@ use controller::derivative::{Algebraic, DerivativeEstimator, Discretisation, Lev
 use controller::model_free::{Kind, ModelFree};
 use controller::pi::Pi;
 use controller::{paper, ActuatorLimits, Controller, RefSample, Seconds, Steps};
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{black_box, criterion_main, Criterion};
 
 const H: Seconds = Seconds(0.1);
 
@@ -74,5 +74,13 @@ fn bench_algebraic(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench_ipi_levant, bench_pi, bench_algebraic);
+/// The benchmark group: every benchmark of this file with criterion's defaults and the command
+/// line's options (what `criterion_group!` expands to, written out so that it has a doc).
+fn benches() {
+    let mut c = Criterion::default().configure_from_args();
+    bench_ipi_levant(&mut c);
+    bench_pi(&mut c);
+    bench_algebraic(&mut c);
+}
+
 criterion_main!(benches);

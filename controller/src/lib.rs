@@ -36,8 +36,6 @@
 //! assert!(out.sample_valid && out.u >= Steps(0) && out.u <= Steps(2_000_000));
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
-#![forbid(unsafe_code)]
-#![warn(missing_docs)]
 
 pub mod delay_aware;
 pub mod derivative;

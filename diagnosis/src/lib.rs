@@ -9,8 +9,6 @@
 //! [`screen`] (the ladder's quick screen of candidates), [`par`] (the parallel map),
 //! [`localise`] (regimes, bands, whiteness), [`recording`] (CSV, mapping, units, gaps),
 //! [`tanks`], [`emps`] (families), [`report`] (report, summary, files).
-#![forbid(unsafe_code)]
-#![warn(missing_docs)]
 
 pub mod effects;
 pub mod emps;

@@ -2,7 +2,7 @@
 //! (6.5 mm crest amplitude, 480 s period), reduced and full fidelity on the two-volume model,
 //! and reduced fidelity on the Saint-Venant sea basin (models/padova-flume-sv.toml).
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_main, Criterion};
 use plant_emulator::{parse_model, Fidelity, Seconds, Steps};
 use std::hint::black_box;
 
@@ -50,11 +50,21 @@ fn saint_venant(c: &mut Criterion) {
     );
 }
 
-criterion_group!(benches_reduced, reduced);
-criterion_group!(benches_saint_venant, saint_venant);
-criterion_group! {
-    name = benches_full;
-    config = Criterion::default().sample_size(10);
-    targets = full
+// The groups are what `criterion_group!` expands to, written out so that they have docs.
+
+/// Reduced fidelity on the two-volume model, criterion's default settings.
+fn benches_reduced() {
+    reduced(&mut Criterion::default().configure_from_args());
 }
+
+/// Reduced fidelity on the Saint-Venant sea basin, criterion's default settings.
+fn benches_saint_venant() {
+    saint_venant(&mut Criterion::default().configure_from_args());
+}
+
+/// Full fidelity (eq 1) on the two-volume model: 10 samples, each run is long.
+fn benches_full() {
+    full(&mut Criterion::default().sample_size(10).configure_from_args());
+}
+
 criterion_main!(benches_reduced, benches_saint_venant, benches_full);

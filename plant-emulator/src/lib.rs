@@ -37,8 +37,6 @@
 //!     plant.sense(&mut state, &mut y);
 //! }
 //! ```
-#![forbid(unsafe_code)]
-#![warn(missing_docs)]
 
 mod build;
 mod drive;

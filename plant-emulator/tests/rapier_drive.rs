@@ -1,4 +1,3 @@
-#![cfg(feature = "rapier")]
 //! The rapier3d multibody weir drive (feature `rapier`) against the lumped drive, fed the same
 //! commands: those of closed-loop runs of the paper scenarios on the lumped plant (the paper's
 //! Table 3 PI, sinusoid and the M2+M4 ebb and flood tides). See docs/physics-cross-check.md.

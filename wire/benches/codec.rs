@@ -1,6 +1,6 @@
 //! Encode + decode cost of each frame kind.
 
-use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use criterion::{black_box, criterion_main, Criterion};
 use wire::{Command, SensorSample, Source, Status};
 
 fn sample() -> SensorSample {
@@ -81,5 +81,11 @@ fn codec(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, codec);
+/// The benchmark group: every benchmark of this file with criterion's defaults and the command
+/// line's options (what `criterion_group!` expands to, written out so that it has a doc).
+fn benches() {
+    let mut c = Criterion::default().configure_from_args();
+    codec(&mut c);
+}
+
 criterion_main!(benches);
