@@ -63,7 +63,7 @@ use crate::{inputs_valid, ControlOutput, Controller, RefSample, Seconds, Steps};
 
 const CAP: usize = 256;
 
-/// Largest delay [samples] the predictor holds.
+/// Largest delay \[samples\] the predictor holds.
 pub const MAX_DELAY_SAMPLES: u32 = (CAP - 2) as u32;
 
 /// The delay-aware i-PI (module doc).
@@ -121,7 +121,7 @@ impl DelayAwareIpi {
         self.predictor_gain_cm_per_s_step
     }
 
-    /// The delay d the predictor assumes [samples].
+    /// The delay d the predictor assumes \[samples\].
     pub fn delay_samples(&self) -> u32 {
         self.delay_samples
     }

@@ -96,9 +96,9 @@ pub fn alpha_ratio_bound(delay_samples: u32) -> f64 {
 pub struct IpiRule {
     /// Measured input gain b of the plant, `dy/dt` per step [cm s^-1 step^-1], `> 0`.
     pub input_gain_cm_per_s_step: f64,
-    /// Standard deviation of the measured level at rest [cm], `> 0`.
+    /// Standard deviation of the measured level at rest \[cm\], `> 0`.
     pub noise_sigma_cm: f64,
-    /// Identified dead time theta [s], `>= 0`.
+    /// Identified dead time theta \[s\], `>= 0`.
     pub delay_s: f64,
     /// Control period h.
     pub h: Seconds,

@@ -25,7 +25,7 @@ const METRES: &[(&str, f64)] = &[("m", 1.0), ("mm", 1e-3), ("um", 1e-6)];
 /// The family's ports with their units, input first (the table a column mapping is read with).
 pub const PORTS: &[(&str, &[(&str, f64)])] = &[("u", VOLTS), ("q", METRES)];
 
-/// Length of the alternate training / held-out blocks [s].
+/// Length of the alternate training / held-out blocks \[s\].
 pub const BLOCK_S: f64 = 2.0;
 
 /// Preprocessed EMPS data.
@@ -70,7 +70,7 @@ pub fn filtfilt(x: &[f64], fc_hz: f64, fs_hz: f64) -> Vec<f64> {
 }
 
 impl Emps {
-    /// Preprocess a record: `t_s`, position `q_m` [m], drive force `force_n` [N] (= gtau vir).
+    /// Preprocess a record: `t_s`, position `q_m` \[m\], drive force `force_n` \[N\] (= gtau vir).
     /// `fc_q_hz`, `fc_p_hz` as in the module doc; `decimate` keeps every n-th sample.
     /// Training/held-out: alternate blocks of `block_s` seconds (even blocks train).
     pub fn new(
@@ -128,8 +128,8 @@ impl Emps {
         })
     }
 
-    /// Preprocess a recorded experiment (`u` = drive voltage vir [V], `y[0]` = position [m]) with
-    /// the model file's `gtau_n_per_v` (force = gtau vir [N]) and nominal `mass_kg`; an error
+    /// Preprocess a recorded experiment (`u` = drive voltage vir \[V\], `y[0]` = position \[m\]) with
+    /// the model file's `gtau_n_per_v` (force = gtau vir \[N\]) and nominal `mass_kg`; an error
     /// names a missing key, or a record too short to preprocess.
     pub fn from_model(e: &Experiment, v: &toml::Value, path: &str) -> Result<Self, DiagnoseError> {
         let gtau = crate::num(v, "gtau_n_per_v", path)?;

@@ -53,7 +53,7 @@ pub struct Request {
     pub holdout_columns: Option<String>,
     /// Held-out share of the record when there is no held-out mapping (default 0.3).
     pub holdout_fraction: f64,
-    /// Sample time [s] when the mapping has no `t`.
+    /// Sample time \[s\] when the mapping has no `t`.
     pub sample_time_s: Option<f64>,
     /// Mapping of an untouched test experiment, never seen while fitting or selecting: scored
     /// once after the ladder ([`untouched`]). In `test_recording`, or else in the same file.

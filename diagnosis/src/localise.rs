@@ -34,12 +34,12 @@ pub struct ChannelLocalisation {
     pub rms: f64,
     /// Windows, regimes and bands, most significant first.
     pub findings: Vec<Finding>,
-    /// Lag [samples] of the largest residual/input cross-correlation, and that correlation.
+    /// Lag \[samples\] of the largest residual/input cross-correlation, and that correlation.
     pub input_xcorr_peak: (i64, f64),
     /// Ljung-Box-style whiteness statistic over 20 lags, per window of the record (one per
     /// tenth); white noise gives ~20.
     pub whiteness_q20: Vec<f64>,
-    /// Integrated autocorrelation time of the residual [samples].
+    /// Integrated autocorrelation time of the residual \[samples\].
     pub tau_samples: f64,
     /// Change points: single-sample steps of the residual (see [`residual_steps`]).
     pub steps: Vec<ResidualStep>,

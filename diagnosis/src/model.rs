@@ -15,7 +15,7 @@ use crate::param::Param;
 pub struct Experiment {
     /// Name (e.g. `estimation`).
     pub name: String,
-    /// Sample times [s].
+    /// Sample times \[s\].
     pub t_s: Vec<f64>,
     /// Input samples in the model's input unit.
     pub u: Vec<f64>,

@@ -97,7 +97,7 @@ pub struct Report {
     pub heldout_rms_after: Vec<f64>,
     /// The improved model file's text.
     pub improved_model_toml: String,
-    /// Wall time of the diagnosis [s].
+    /// Wall time of the diagnosis \[s\].
     pub wall_time_s: f64,
     /// The untouched test experiment's scores, when the request names one.
     pub test: Option<TestReport>,

@@ -66,11 +66,11 @@ pub struct PulseProfile {
     pub max_rate_steps_per_s: f64,
     /// Acceleration and deceleration [steps/s^2].
     pub acceleration_steps_per_s2: f64,
-    /// Profile update period [s].
+    /// Profile update period \[s\].
     pub tick_s: f64,
-    /// Lower end stop [steps].
+    /// Lower end stop \[steps\].
     pub min_steps: i64,
-    /// Upper end stop [steps].
+    /// Upper end stop \[steps\].
     pub max_steps: i64,
 }
 

@@ -19,7 +19,7 @@ const DRIVE_FD_STEP: f64 = 1e-2;
 pub enum CalKind {
     /// Weir discharge coefficient Cq [-].
     DischargeCoefficient,
-    /// Weir crest height at zero travel [m].
+    /// Weir crest height at zero travel \[m\].
     CrestAtZero,
     /// Effective inlet area Af [m^2].
     InletArea,
@@ -31,14 +31,14 @@ pub enum CalKind {
     LagoonArea,
     /// The drive's top step rate [steps/s].
     MaxRate,
-    /// The drive's acceleration, fitted as its ramp time `max_rate / acceleration` [s] (the
+    /// The drive's acceleration, fitted as its ramp time `max_rate / acceleration` \[s\] (the
     /// crest depends on 1/a, so the fit is far better conditioned in the ramp time).
     RampTime,
-    /// Inlet probe offset [cm].
+    /// Inlet probe offset \[cm\].
     InletProbeOffset,
-    /// Sea probe offset [cm].
+    /// Sea probe offset \[cm\].
     SeaProbeOffset,
-    /// Weir potentiometer offset [mm].
+    /// Weir potentiometer offset \[mm\].
     PotOffset,
 }
 

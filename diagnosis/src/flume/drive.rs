@@ -11,7 +11,7 @@ use plant_emulator::PulseProfile;
 
 use crate::model::Experiment;
 
-/// Tick of the replay's pulse generator [s], when the model file's is finer: a fifth of the
+/// Tick of the replay's pulse generator \[s\], when the model file's is finer: a fifth of the
 /// cost of the 1 ms tick, for a crest that differs from `plant_emulator::Plant`'s by 5.5e-4 mm
 /// RMS and 2.1e-3 mm at most over 300 s of moves of up to 0.1 mm (`tests/flume.rs`,
 /// `flume_agrees_with_plant_emulator`): a twentieth of the potentiometer's 0.01 mm noise.
@@ -41,7 +41,7 @@ impl DriveReplay {
         }
     }
 
-    /// The model file's top rate [steps/s] and ramp time [s].
+    /// The model file's top rate [steps/s] and ramp time \[s\].
     pub fn nominal(&self) -> (f64, f64) {
         let p = &self.profile;
         (
@@ -50,8 +50,8 @@ impl DriveReplay {
         )
     }
 
-    /// Crest travel [mm] at each sample of experiment `x` (before the sample's command acts)
-    /// with top rate `rate` [steps/s] and ramp time `ramp_s` [s] (acceleration `rate / ramp`).
+    /// Crest travel \[mm\] at each sample of experiment `x` (before the sample's command acts)
+    /// with top rate `rate` [steps/s] and ramp time `ramp_s` \[s\] (acceleration `rate / ramp`).
     pub fn crest_mm(&self, x: usize, ex: &Experiment, rate: f64, ramp_s: f64) -> Arc<Vec<f64>> {
         let key = (x, rate.to_bits(), ramp_s.to_bits());
         if let Ok(c) = self.cache.lock() {

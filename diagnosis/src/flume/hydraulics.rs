@@ -22,24 +22,24 @@ pub struct FlumeConsts {
     pub lagoon_area_m2: f64,
     /// Effective inlet area Af [m^2].
     pub inlet_area_m2: f64,
-    /// Laminar transition head [m].
+    /// Laminar transition head \[m\].
     pub laminar_head_m: f64,
-    /// Weir width B [m].
+    /// Weir width B \[m\].
     pub weir_width_m: f64,
     /// Discharge coefficient Cq [-].
     pub discharge_coefficient: f64,
-    /// Crest height at zero travel [m].
+    /// Crest height at zero travel \[m\].
     pub crest_at_zero_m: f64,
     /// Pump flow Q0 [m^3/s].
     pub pump_flow_m3_s: f64,
 }
 
-/// A spill over a margin: level [m] above the volume's floor and width [m] (width 0 = none).
+/// A spill over a margin: level \[m\] above the volume's floor and width \[m\] (width 0 = none).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Spill {
-    /// Margin level hs [m].
+    /// Margin level hs \[m\].
     pub level_m: f64,
-    /// Spill width w [m] (0 = none).
+    /// Spill width w \[m\] (0 = none).
     pub width_m: f64,
 }
 
@@ -59,25 +59,25 @@ impl Spill {
 /// Effect parameters in physical units; every field at its null value by default.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct FlumeEffects {
-    /// Backlash between lead screw and weir [mm].
+    /// Backlash between lead screw and weir \[mm\].
     pub backlash_mm: f64,
-    /// Transport delay between command and drive [s].
+    /// Transport delay between command and drive \[s\].
     pub delay_s: f64,
-    /// Inlet probe offset [cm].
+    /// Inlet probe offset \[cm\].
     pub probe_offset_cm: f64,
-    /// Inlet probe lag [s].
+    /// Inlet probe lag \[s\].
     pub probe_lag_s: f64,
-    /// Inlet probe saturation [cm] (0 = none).
+    /// Inlet probe saturation \[cm\] (0 = none).
     pub probe_max_cm: f64,
-    /// Sea probe offset [cm].
+    /// Sea probe offset \[cm\].
     pub sea_probe_offset_cm: f64,
-    /// Sea probe lag [s].
+    /// Sea probe lag \[s\].
     pub sea_probe_lag_s: f64,
-    /// Sea probe saturation [cm] (0 = none).
+    /// Sea probe saturation \[cm\] (0 = none).
     pub sea_probe_max_cm: f64,
-    /// Weir potentiometer offset [mm].
+    /// Weir potentiometer offset \[mm\].
     pub pot_offset_mm: f64,
-    /// Spill level of the sea basin [m] and spill width [m] (width 0 = none).
+    /// Spill level of the sea basin \[m\] and spill width \[m\] (width 0 = none).
     pub spill: (f64, f64),
     /// Spill of the lagoon over its margins.
     pub lagoon_spill: Spill,
@@ -87,9 +87,9 @@ pub struct FlumeEffects {
     pub pump_beta_per_m: f64,
     /// Relative discharge-coefficient slope with head [-].
     pub cd_gamma: f64,
-    /// Inlet water inertia time constant [s].
+    /// Inlet water inertia time constant \[s\].
     pub inlet_tau_s: f64,
-    /// Dead zone of the drive [mm]: the weir stays put until the screw is this far from where it
+    /// Dead zone of the drive \[mm\]: the weir stays put until the screw is this far from where it
     /// last stopped (0 = none).
     pub dead_zone_mm: f64,
     /// Crest speed above which the stepper loses steps [mm/s] (0 = none): the motion above the
@@ -103,12 +103,12 @@ pub struct FlumeEffects {
     pub lagoon_seiche: Seiche,
 }
 
-/// Hydraulic state: sea level, lagoon level [m], inlet flow [m^3/s] (used with inertia).
+/// Hydraulic state: sea level, lagoon level \[m\], inlet flow [m^3/s] (used with inertia).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FlumeState {
-    /// hc [m].
+    /// hc \[m\].
     pub sea_m: f64,
-    /// hm [m].
+    /// hm \[m\].
     pub lagoon_m: f64,
     /// Qf [m^3/s].
     pub inlet_m3_s: f64,
@@ -123,7 +123,7 @@ pub fn weir_q(c: &FlumeConsts, e: &FlumeEffects, sea_m: f64, crest_m: f64) -> f6
     weir_flow_m3_s(cq, c.weir_width_m, sea_m, crest_m)
 }
 
-/// A seiche mode of a basin seen by a probe: the surface displacement `z` [m] at the probe
+/// A seiche mode of a basin seen by a probe: the surface displacement `z` \[m\] at the probe
 /// obeys `z'' + 2 zeta w z' + w^2 z = kappa dQ/dt` (w = 2 pi / period), a damped oscillator
 /// forced by changes of a flow `Q` [m^3/s] drawn at one end of the basin (the weir discharge
 /// for the sea basin, the exchange flow for the lagoon). Lumped single-mode model; the
@@ -134,11 +134,11 @@ pub fn weir_q(c: &FlumeConsts, e: &FlumeEffects, sea_m: f64, crest_m: f64) -> f6
 pub struct Seiche {
     /// Forcing gain kappa [1/m^2] (0 = none).
     pub kappa_per_m2: f64,
-    /// Period [s].
+    /// Period \[s\].
     pub period_s: f64,
     /// Damping ratio [-].
     pub zeta: f64,
-    /// Displacement [m] and its rate [m/s].
+    /// Displacement \[m\] and its rate [m/s].
     pub z_m: f64,
     /// dz/dt [m/s].
     pub dz_m_s: f64,
@@ -157,7 +157,7 @@ impl Seiche {
         self.z_m += self.dz_m_s * dt_s;
     }
 
-    /// Add the mode's displacement [cm] to `y_cm`, forced by the flow series `q_m3_s` sampled
+    /// Add the mode's displacement \[cm\] to `y_cm`, forced by the flow series `q_m3_s` sampled
     /// at `dt_s` (10 sub-steps per sample).
     pub fn add_to(&self, y_cm: &mut [f64], q_m3_s: &[f64], dt_s: f64) {
         if self.kappa_per_m2 == 0.0 || q_m3_s.is_empty() {

@@ -17,9 +17,9 @@ pub struct LibraryContext {
     pub has_sea: bool,
     /// Weir potentiometer mapped.
     pub has_pot: bool,
-    /// Largest inlet reading [cm].
+    /// Largest inlet reading \[cm\].
     pub inlet_max_cm: f64,
-    /// Largest sea reading [cm] (NaN when unmapped).
+    /// Largest sea reading \[cm\] (NaN when unmapped).
     pub sea_max_cm: f64,
     /// Quantiles of the replayed crest speed [mm/s]: (max, 99 %, 90 %, 70 %).
     pub speeds_mm_s: [f64; 4],

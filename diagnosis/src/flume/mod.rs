@@ -5,8 +5,8 @@
 //! at every place of the flume ([`library`]). The test `flume_agrees_with_plant_emulator` pins
 //! the reimplementation to `plant_emulator::Plant`.
 //!
-//! Channels: `probe_inlet` [cm] (the controlled level, always mapped), `weir_pot` [mm] and
-//! `probe_sea` [cm] when the recording has them. An unmapped sensor is not simulated as a
+//! Channels: `probe_inlet` \[cm\] (the controlled level, always mapped), `weir_pot` \[mm\] and
+//! `probe_sea` \[cm\] when the recording has them. An unmapped sensor is not simulated as a
 //! channel and its effects are not offered.
 
 pub mod calibration;
@@ -259,7 +259,7 @@ pub fn crest_effects(crest_mm: &mut [f64], e: &FlumeEffects, dt_s: f64) {
     effects::backlash(crest_mm, e.backlash_mm);
 }
 
-/// Apply the sensor effects (lag, offset, saturation) of one probe to its reading [cm].
+/// Apply the sensor effects (lag, offset, saturation) of one probe to its reading \[cm\].
 pub fn probe_effects(y_cm: &mut [f64], lag_s: f64, offset_cm: f64, max_cm: f64, dt_s: f64) {
     effects::lag(y_cm, lag_s, dt_s);
     if offset_cm != 0.0 {
