@@ -761,7 +761,7 @@ fn channels_and_prefix() {
 
 // ---------------------------------------------------------------- docs/wire-format.md
 
-const DOC: &str = include_str!("../../docs/wire-format.md");
+const DOC: &str = include_str!("../../../docs/wire-format.md");
 
 /// The lines of the `## ` section whose heading starts with `title`.
 fn section(title: &str) -> Vec<&'static str> {
