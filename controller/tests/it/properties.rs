@@ -11,6 +11,20 @@ use controller::reference::{M2M4Tide, Reference, Sinusoid};
 use controller::tuning::{ipi_equivalent, ipi_from_rule, IpiRule};
 use controller::{ActuatorLimits, Controller, RefSample, Seconds, Steps};
 use proptest::prelude::*;
+use proptest::test_runner::FileFailurePersistence;
+
+/// proptest's settings with `cases` cases, failures saved beside this file in
+/// `properties.proptest-regressions` (and read back from there first). proptest's default
+/// would look for `tests/proptest-regressions/properties.txt` instead, because this file's
+/// folder holds the binary's `main.rs`.
+fn config(cases: u32) -> ProptestConfig {
+    ProptestConfig {
+        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource(
+            "proptest-regressions",
+        ))),
+        ..ProptestConfig::with_cases(cases)
+    }
+}
 
 fn rs(y: f64, dy: f64) -> RefSample {
     RefSample {
@@ -108,7 +122,7 @@ impl<T: Controller + std::fmt::Debug + Clone + 'static> ControllerDbg for T {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(config(256))]
 
     #[test]
     fn output_always_within_position_and_rate_limits(
@@ -318,7 +332,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(config(64))]
 
     /// Sanity check of the tracking test above: with alpha three times too small
     /// (b/alpha = 3 > alpha_ratio_bound(0) = 2) the same loop does not track.
