@@ -1,6 +1,7 @@
 //! The wire frames' contract: round trips, robustness against arbitrary bytes, the exact errors,
 //! golden byte vectors, and agreement between docs/wire-format.md and the layout consts.
 
+use crate::common::proptest_config;
 use proptest::prelude::*;
 use wire::frame::layout::{self, FieldSpec};
 use wire::frame::{HEADER_LEN, MAX_LEN, STEPS_LIMIT};
@@ -175,7 +176,7 @@ fn junk() -> impl Strategy<Value = Vec<u8>> {
 // ---------------------------------------------------------------- round trips
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(FUZZ_CASES))]
+    #![proptest_config(proptest_config(FUZZ_CASES))]
 
     #[test]
     fn sample_round_trips(s in sample()) {
@@ -283,7 +284,7 @@ proptest! {
 // ---------------------------------------------------------------- arbitrary bytes
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(FUZZ_CASES))]
+    #![proptest_config(proptest_config(FUZZ_CASES))]
 
     /// No decoder panics, and none accepts a slice of the wrong length or header.
     #[test]

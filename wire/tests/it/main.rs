@@ -2,5 +2,6 @@
 //! docs/wire-format.md ([`frames`]) and the sequence-number tracker against a slow reference
 //! ([`seq`]).
 
+mod common;
 mod frames;
 mod seq;

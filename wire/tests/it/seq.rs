@@ -1,5 +1,6 @@
 //! SeqTracker against a naive reference kept with a HashSet.
 
+use crate::common::proptest_config;
 use proptest::prelude::*;
 use std::collections::HashSet;
 use wire::{SeqClass, SeqCounters, SeqTracker};
@@ -97,7 +98,7 @@ fn check(seqs: &[u64]) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(2_000))]
+    #![proptest_config(proptest_config(2_000))]
 
     #[test]
     fn matches_reference_on_jittered_streams(seqs in stream()) {
