@@ -2,17 +2,12 @@
 //! limit, and at short periods the channel shows what the lumped model cannot (a propagation
 //! delay, the basin's seiche). See docs/physics-cross-check.md.
 
+use crate::common::{nominal, NOMINAL};
 use plant_emulator::hydraulics::G_M_S2;
+use plant_emulator::parse_model;
 use plant_emulator::saint_venant::{
     crest_forced_run, inlet_response, SaintVenantBasin, SaintVenantConfig, SeaModel, SeaModelError,
 };
-use plant_emulator::{parse_model, Plant};
-
-const NOMINAL: &str = include_str!("../../models/padova-flume.toml");
-
-fn nominal() -> Plant {
-    parse_model(NOMINAL, "padova-flume.toml").expect("nominal model")
-}
 
 fn sv() -> SeaModel {
     SeaModel::SaintVenant(SaintVenantConfig::default())

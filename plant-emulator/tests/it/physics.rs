@@ -1,14 +1,9 @@
 //! Scenario tests of the assembled plant: equilibrium, full vs reduced drive, the 9 ms current
 //! rise, NaN and huge-dt health, end stops.
 
+use crate::common::nominal;
 use plant_emulator::stepper::MotorState;
-use plant_emulator::{parse_model, Fidelity, Health, Plant, Seconds, Steps};
-
-const NOMINAL: &str = include_str!("../../models/padova-flume.toml");
-
-fn nominal() -> Plant {
-    parse_model(NOMINAL, "padova-flume.toml").expect("nominal model")
-}
+use plant_emulator::{Fidelity, Health, Seconds, Steps};
 
 #[test]
 fn equilibrium_holds_levels_for_600_s() {
@@ -214,11 +209,8 @@ fn truth_and_sensor_channels_are_described() {
 
 #[test]
 fn the_inlet_orifice_of_the_controlled_probe_is_the_exchange_into_the_lagoon() {
-    let plant = plant_emulator::load_model(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../models/padova-flume.toml"
-    )))
-    .unwrap();
+    let plant =
+        plant_emulator::load_model(&testkit::repo().join("models/padova-flume.toml")).unwrap();
     let (i, area) = plant.inlet_orifice_of_sensor("probe_inlet").unwrap();
     assert_eq!(plant.truth_channels()[i].name, "inlet.flow");
     assert_eq!(area, 0.05);

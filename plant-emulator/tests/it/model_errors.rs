@@ -1,9 +1,8 @@
 //! One test per class of malformed model: each must be rejected with a `ModelError` whose
 //! Display names the origin, the line and column, the field, and what was expected.
 
+use crate::common::NOMINAL;
 use plant_emulator::{load_model, parse_model, ModelErrorKind as K};
-
-const NOMINAL: &str = include_str!("../../models/padova-flume.toml");
 
 /// The nominal text with the first occurrence of `from` replaced.
 fn variant(from: &str, to: &str) -> String {

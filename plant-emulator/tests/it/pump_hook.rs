@@ -1,13 +1,8 @@
 //! The actuator-fault hook `PlantState::set_pump_flow_factor`: a tripped pump delivers nothing,
 //! a factor of 1 is the untouched plant bit for bit, bad factors are stored as 0.
 
-use plant_emulator::{parse_model, Plant, Seconds, Steps};
-
-const NOMINAL: &str = include_str!("../../models/padova-flume.toml");
-
-fn nominal() -> Plant {
-    parse_model(NOMINAL, "padova-flume.toml").expect("nominal model")
-}
+use crate::common::nominal;
+use plant_emulator::{Plant, Seconds, Steps};
 
 fn pump_flow_index(p: &Plant) -> usize {
     p.truth_channels()

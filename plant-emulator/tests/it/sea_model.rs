@@ -3,15 +3,10 @@
 //! channel plant keeps the plant's contracts (exact equilibrium, conservation, health, the pump
 //! hook, scaling). Closed-loop comparisons are in bench-rig/tests/saint_venant_loop.rs.
 
+use crate::common::{nominal, NOMINAL, SV};
 use plant_emulator::saint_venant::split_cells;
 use plant_emulator::{parse_model, Health, ModelErrorKind as K, Plant, Seconds, Steps};
 
-const NOMINAL: &str = include_str!("../../models/padova-flume.toml");
-const SV: &str = include_str!("../../models/padova-flume-sv.toml");
-
-fn nominal() -> Plant {
-    parse_model(NOMINAL, "padova-flume.toml").expect("nominal model")
-}
 fn sv() -> Plant {
     parse_model(SV, "padova-flume-sv.toml").expect("Saint-Venant model")
 }

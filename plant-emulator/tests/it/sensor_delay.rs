@@ -1,8 +1,7 @@
 //! The sensors' transport delay (`delay_s` in the model file, `Plant::with_sensor_delay`).
 
+use crate::common::NOMINAL;
 use plant_emulator::{parse_model, ModelErrorKind as K, Plant, Seconds, Steps};
-
-const NOMINAL: &str = include_str!("../../models/padova-flume.toml");
 
 fn quiet_plant() -> Plant {
     parse_model(NOMINAL, "models/padova-flume.toml")

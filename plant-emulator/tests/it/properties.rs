@@ -3,15 +3,10 @@
 //! Tolerances: mass balance to 1e-12 m^3 (rounding only: the update moves volume along elements,
 //! so it is exact up to floating point); sub-step halving < 1e-6 m on a 60 s open-loop run.
 
+use crate::common::{nominal, proptest_config, NOMINAL};
 use plant_emulator::hydraulics::weir_flow_m3_s;
-use plant_emulator::{parse_model, Plant, Seconds, Steps};
+use plant_emulator::{parse_model, Seconds, Steps};
 use proptest::prelude::*;
-
-const NOMINAL: &str = include_str!("../../models/padova-flume.toml");
-
-fn nominal() -> Plant {
-    parse_model(NOMINAL, "padova-flume.toml").expect("nominal model")
-}
 
 fn stored_m3(p_areas: &[f64], levels: &[f64]) -> f64 {
     p_areas.iter().zip(levels).map(|(a, h)| a * h).sum()
@@ -20,7 +15,7 @@ fn stored_m3(p_areas: &[f64], levels: &[f64]) -> f64 {
 const AREAS: [f64; 2] = [2.0, 25.6];
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(proptest_config(48))]
 
     /// Pump inflow minus weir outflow, integrated, equals the change in stored volume, and the
     /// reservoir takes up the difference (whole system conserved).
