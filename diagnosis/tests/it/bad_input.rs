@@ -2,12 +2,9 @@
 use diagnosis::{diagnose, DiagnoseError, Request};
 use std::path::PathBuf;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
+/// `body` written to a file `name` in a fresh scratch folder of its own.
 fn tmp(name: &str, body: &str) -> PathBuf {
-    let p = std::env::temp_dir().join(format!("diag-bad-{name}"));
+    let p = testkit::tmp(&format!("diag-bad-{name}")).join(name);
     std::fs::write(&p, body).unwrap();
     p
 }
@@ -15,8 +12,8 @@ fn tmp(name: &str, body: &str) -> PathBuf {
 #[test]
 fn column_not_in_recording_is_named() {
     let req = Request::new(
-        root().join("models/emps-force.toml"),
-        root().join("data/emps/DATA_EMPS.csv"),
+        testkit::repo().join("models/emps-force.toml"),
+        testkit::repo().join("data/emps/DATA_EMPS.csv"),
         "t=t[s],u=volts[V],q=qm[m]",
     );
     let e = diagnose(&req).unwrap_err();
@@ -29,8 +26,8 @@ fn column_not_in_recording_is_named() {
 #[test]
 fn unknown_unit_is_named() {
     let req = Request::new(
-        root().join("models/emps-force.toml"),
-        root().join("data/emps/DATA_EMPS.csv"),
+        testkit::repo().join("models/emps-force.toml"),
+        testkit::repo().join("data/emps/DATA_EMPS.csv"),
         "t=t[s],u=vir[furlong],q=qm[m]",
     );
     let e = diagnose(&req).unwrap_err();
@@ -48,7 +45,7 @@ fn backwards_time_names_the_line() {
         body.push_str(&format!("{t},{},{}\n", k as f64 * 1e-5, 1.0));
     }
     let req = Request::new(
-        root().join("models/emps-force.toml"),
+        testkit::repo().join("models/emps-force.toml"),
         tmp("time.csv", &body),
         "t=t[s],u=vir[V],q=qm[m]",
     );
@@ -61,7 +58,7 @@ fn model_that_cannot_be_simulated_is_named() {
     let m = tmp("model.toml", "[model]\nfamily = \"cascaded-tanks\"\n[parameters]\nk1_sqrt_v_per_s = 0.05\nk2_sqrt_v_per_s = nan\nk3_sqrt_v_per_s = 0.05\nk4_per_s = 0.05\nsubsteps = 4\n");
     let mut req = Request::new(
         m,
-        root().join("data/cascaded-tanks/dataBenchmark.csv"),
+        testkit::repo().join("data/cascaded-tanks/dataBenchmark.csv"),
         "u=uEst[V],y=yEst[V]",
     );
     req.sample_time_s = Some(4.0);
@@ -70,7 +67,7 @@ fn model_that_cannot_be_simulated_is_named() {
     let m = tmp("model2.toml", "[model]\nfamily = \"steam-engine\"\n");
     let e = diagnose(&Request::new(
         m,
-        root().join("data/emps/DATA_EMPS.csv"),
+        testkit::repo().join("data/emps/DATA_EMPS.csv"),
         "t=t[s]",
     ))
     .unwrap_err();
@@ -80,15 +77,15 @@ fn model_that_cannot_be_simulated_is_named() {
 #[test]
 fn missing_port_and_missing_file_are_named() {
     let req = Request::new(
-        root().join("models/emps-force.toml"),
-        root().join("data/emps/DATA_EMPS.csv"),
+        testkit::repo().join("models/emps-force.toml"),
+        testkit::repo().join("data/emps/DATA_EMPS.csv"),
         "t=t[s],u=vir[V]",
     );
     let e = diagnose(&req).unwrap_err();
     assert!(e.to_string().contains("`q"), "{e}");
     let req = Request::new(
-        root().join("models/emps-force.toml"),
-        root().join("data/nope.csv"),
+        testkit::repo().join("models/emps-force.toml"),
+        testkit::repo().join("data/nope.csv"),
         "t=t[s],u=vir[V],q=qm[m]",
     );
     assert!(matches!(
@@ -106,7 +103,7 @@ fn a_saint_venant_model_is_refused_not_diagnosed_as_two_volumes() {
         body.push_str(&format!("{},1000000,33.5,50.0,33.5\n", k as f64 * 0.1));
     }
     let req = Request::new(
-        root().join("models/padova-flume-sv.toml"),
+        testkit::repo().join("models/padova-flume-sv.toml"),
         tmp("sv.csv", &body),
         "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],weir_pot=weir_pot_mm[mm],probe_sea=probe_sea_cm[cm]",
     );

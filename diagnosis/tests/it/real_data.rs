@@ -2,18 +2,13 @@
 //! record only, then score the benchmark's own test record once, untouched.
 use diagnosis::engine::FittedModel;
 use diagnosis::{diagnose, DiagnoseError, Request};
-use std::path::PathBuf;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
 
 /// Cascaded Tanks: estimation uEst/yEst (rungs chosen on its last 30 %, the library default),
 /// untouched test uVal/yVal.
 fn tanks_request() -> Request {
     let mut req = Request::new(
-        root().join("models/cascaded-tanks.toml"),
-        root().join("data/cascaded-tanks/dataBenchmark.csv"),
+        testkit::repo().join("models/cascaded-tanks.toml"),
+        testkit::repo().join("data/cascaded-tanks/dataBenchmark.csv"),
         "u=uEst[V],y=yEst[V]",
     );
     req.test_columns = Some("u=uVal[V],y=yVal[V]".into());
@@ -24,11 +19,11 @@ fn tanks_request() -> Request {
 /// EMPS: estimation DATA_EMPS (alternate 2 s blocks held out), untouched test DATA_EMPS_PULSES.
 fn emps_request() -> Request {
     let mut req = Request::new(
-        root().join("models/emps-force.toml"),
-        root().join("data/emps/DATA_EMPS.csv"),
+        testkit::repo().join("models/emps-force.toml"),
+        testkit::repo().join("data/emps/DATA_EMPS.csv"),
         "t=t[s],u=vir[V],q=qm[m]",
     );
-    req.test_recording = Some(root().join("data/emps/DATA_EMPS_PULSES.csv"));
+    req.test_recording = Some(testkit::repo().join("data/emps/DATA_EMPS_PULSES.csv"));
     req.test_columns = Some("t=t[s],u=vir[V],q=qm[m]".into());
     req
 }
@@ -70,7 +65,7 @@ fn cascaded_tanks_chosen_on_uest_alone_names_nothing_and_scores_yval_untouched_u
         falling.1 >= 2 && falling.3 > 4.0 && falling.4 < 6.0,
         "{groups:?}"
     );
-    let dir = std::env::temp_dir().join("diag-tanks-test");
+    let dir = testkit::tmp("diag-tanks-test");
     let files = diagnosis::write_outputs(&r, &dir).unwrap();
     assert!(files.iter().all(|f| f.exists()));
     let json = std::fs::read_to_string(dir.join("report.json")).unwrap();
@@ -83,7 +78,8 @@ fn tanks_on_uest_last_30_percent_held_out() -> diagnosis::tanks::Tanks {
     use diagnosis::recording::{parse_mapping, read_csv};
     use diagnosis::tanks::{Tanks, TanksNominal, PORTS};
     let text =
-        std::fs::read_to_string(root().join("data/cascaded-tanks/dataBenchmark.csv")).unwrap();
+        std::fs::read_to_string(testkit::repo().join("data/cascaded-tanks/dataBenchmark.csv"))
+            .unwrap();
     let map = parse_mapping("u=uEst[V],y=yEst[V]").unwrap();
     let tab = read_csv(&text, "dataBenchmark.csv", &map, &[PORTS[0].1, PORTS[1].1]).unwrap();
     let n = tab.columns[0].len();
@@ -97,7 +93,8 @@ fn tanks_on_uest_last_30_percent_held_out() -> diagnosis::tanks::Tanks {
         y: vec![tab.columns[1].clone()],
         segment_starts: tab.segment_starts,
     };
-    let model_text = std::fs::read_to_string(root().join("models/cascaded-tanks.toml")).unwrap();
+    let model_text =
+        std::fs::read_to_string(testkit::repo().join("models/cascaded-tanks.toml")).unwrap();
     let model: toml::Value = toml::from_str(&model_text).unwrap();
     let nominal = TanksNominal::from_model(&model, "cascaded-tanks.toml").unwrap();
     Tanks::new(nominal, vec![exp])
@@ -245,7 +242,7 @@ fn a_test_recording_without_test_columns_or_with_too_few_rows_is_an_error() {
     req.test_columns = None;
     let err = diagnose(&req).unwrap_err();
     assert!(matches!(&err, DiagnoseError::Columns(m) if m.contains("without test columns")));
-    let short = std::env::temp_dir().join("diag-short-test-record.csv");
+    let short = testkit::tmp("diag-short").join("diag-short-test-record.csv");
     let rows: String = (0..5)
         .map(|k| format!("{},0.0,0.0\n", k as f64 * 1e-3))
         .collect();
