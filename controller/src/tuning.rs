@@ -192,7 +192,7 @@ pub fn ipi_from_rule(rule: &IpiRule) -> Result<IpiDesign, GainError> {
 /// Summed over k this is `u = u0 + kp_eq e + ki_eq integral e dt + kii_eq double-integral e`
 /// (up to the constant `-kp_eq e_0`). It shows why the paper's published `alpha`, `KP`, `TI`
 /// only mean something at its actuator scale and control period. Tested numerically against
-/// [`crate::model_free::ModelFree`] (tests/properties.rs).
+/// [`crate::model_free::ModelFree`] (tests/it/properties.rs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EquivalentPi {
     /// Proportional gain on e [steps/cm].

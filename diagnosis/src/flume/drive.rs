@@ -13,8 +13,9 @@ use crate::model::Experiment;
 
 /// Tick of the replay's pulse generator \[s\], when the model file's is finer: a fifth of the
 /// cost of the 1 ms tick, for a crest that differs from `plant_emulator::Plant`'s by 5.5e-4 mm
-/// RMS and 2.1e-3 mm at most over 300 s of moves of up to 0.1 mm (`tests/flume.rs`,
-/// `flume_agrees_with_plant_emulator`): a twentieth of the potentiometer's 0.01 mm noise.
+/// RMS and 2.1e-3 mm at most over 300 s of moves of up to 0.1 mm (bench-rig's test
+/// `diagnosis_flume`, `flume_agrees_with_plant_emulator`): a twentieth of the potentiometer's
+/// 0.01 mm noise.
 pub const REPLAY_TICK_S: f64 = 0.005;
 
 /// Most cached replays (a fit touches the current drive parameters, each drive column of the

@@ -1,6 +1,7 @@
 //! The flume's two-volume hydraulics with the state-side effects of the library: Rampazzo et
 //! al. (2019) eqs (2)-(5), reimplemented for fitting speed (one RK4 step per half sample instead
-//! of plant-emulator's network at 10 ms; `tests/flume.rs` pins the two together).
+//! of plant-emulator's network at 10 ms; bench-rig's test `diagnosis_flume` pins the two
+//! together).
 //!
 //! Equations (SI): `Ac dhc/dt = Qin - Qf - Qw - Qs,c`, `At dhm/dt = Qf - Ql,m - Qs,m`,
 //! `Qf = Af sqrt(2 g |hc - hm|) sign(hc - hm)` (laminar below `laminar_head_m`, as the
