@@ -96,9 +96,9 @@ pub fn alpha_ratio_bound(delay_samples: u32) -> f64 {
 pub struct IpiRule {
     /// Measured input gain b of the plant, `dy/dt` per step [cm s^-1 step^-1], `> 0`.
     pub input_gain_cm_per_s_step: f64,
-    /// Standard deviation of the measured level at rest [cm], `> 0`.
+    /// Standard deviation of the measured level at rest \[cm\], `> 0`.
     pub noise_sigma_cm: f64,
-    /// Identified dead time theta [s], `>= 0`.
+    /// Identified dead time theta \[s\], `>= 0`.
     pub delay_s: f64,
     /// Control period h.
     pub h: Seconds,
@@ -192,7 +192,7 @@ pub fn ipi_from_rule(rule: &IpiRule) -> Result<IpiDesign, GainError> {
 /// Summed over k this is `u = u0 + kp_eq e + ki_eq integral e dt + kii_eq double-integral e`
 /// (up to the constant `-kp_eq e_0`). It shows why the paper's published `alpha`, `KP`, `TI`
 /// only mean something at its actuator scale and control period. Tested numerically against
-/// [`crate::model_free::ModelFree`] (tests/properties.rs).
+/// [`crate::model_free::ModelFree`] (tests/it/properties.rs).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EquivalentPi {
     /// Proportional gain on e [steps/cm].

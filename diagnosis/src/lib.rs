@@ -3,12 +3,12 @@
 //! a ladder of improved models on held-out data, and write the report, the improved model file
 //! and the plots.
 //!
-//! Code map: [`model`] (the family interface), [`effects`] (the library at the ports),
+//! Code map: [`model`] (the family interface), [`param`] (named, bounded parameters),
+//! [`effects`] (the library at the ports), [`problem`] (the weighted residuals a fit works on),
 //! [`lm`] (Levenberg-Marquardt, nalgebra), [`engine`] (recalibration, ladder, selection),
+//! [`screen`] (the ladder's quick screen of candidates), [`par`] (the parallel map),
 //! [`localise`] (regimes, bands, whiteness), [`recording`] (CSV, mapping, units, gaps),
 //! [`tanks`], [`emps`] (families), [`report`] (report, summary, files).
-#![forbid(unsafe_code)]
-#![warn(missing_docs)]
 
 pub mod effects;
 pub mod emps;
@@ -20,6 +20,9 @@ pub mod lm;
 pub mod localise;
 pub mod model;
 pub mod noise;
+pub mod par;
+pub mod param;
+pub mod problem;
 pub mod recording;
 pub mod report;
 pub mod screen;
@@ -50,7 +53,7 @@ pub struct Request {
     pub holdout_columns: Option<String>,
     /// Held-out share of the record when there is no held-out mapping (default 0.3).
     pub holdout_fraction: f64,
-    /// Sample time [s] when the mapping has no `t`.
+    /// Sample time \[s\] when the mapping has no `t`.
     pub sample_time_s: Option<f64>,
     /// Mapping of an untouched test experiment, never seen while fitting or selecting: scored
     /// once after the ladder ([`untouched`]). In `test_recording`, or else in the same file.
@@ -257,6 +260,8 @@ pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
         &text,
         t0,
     )?;
-    report.test = test.map(|t| t.score(&report)).transpose()?;
+    report.test = test
+        .map(|t| t.score(report.final_model(), &report.baseline))
+        .transpose()?;
     Ok(report)
 }
