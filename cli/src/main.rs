@@ -46,7 +46,7 @@ enum Cmd {
     /// Write a closed-loop flume recording with one hidden effect (or none) and a few per cent
     /// of parameter drift, seeded, for testing the diagnosis (docs/diagnosis.md).
     Conceal(cmd::conceal::ConcealArgs),
-    /// Run the scenario's [sweep] (plant variations and seeds) in parallel, gate on quantiles;
+    /// Run the scenario's sweep table (plant variations and seeds) in parallel, gate on quantiles;
     /// exit 1 when a gate fails. With --partition K/N, run only that share (write its part).
     Sweep(cmd::sweep::SweepArgs),
     /// Merge the parts of a partitioned sweep into the summary one machine would write.

@@ -4,7 +4,8 @@
 //! `--figure DIR` also writes `DIR/sea-basin-ratio.{svg,png}` and `DIR/sea-basin-lag.{svg,png}`.
 //!
 //! `cargo run --release -p plant-emulator --example sea_basin_response -- --figure docs/img`
-use plant_emulator::saint_venant::{inlet_response, InletResponse, SaintVenantConfig, SeaModel};
+use plant_emulator::saint_venant::SaintVenantConfig;
+use plant_emulator::sea_response::{inlet_response, InletResponse, SeaModel};
 use reports::chart::{render, Chart, Series};
 
 const CREST_AMPLITUDE_M: f64 = 0.0075;

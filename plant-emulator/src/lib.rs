@@ -22,6 +22,8 @@
 //! - `uncertain`: the `[uncertain]` table (fields a recalibration may move, with bounds).
 //! - [`saint_venant`]: optional 1-D shallow-water channel of the sea basin and lagoon, a
 //!   higher-fidelity second opinion on the two volumes, offline (crest-forced) or in the loop.
+//! - [`sea_response`]: offline crest-forced runs of either sea model and their harmonic fit
+//!   (the cross-check of docs/physics-cross-check.md).
 //! - `sea`: the model file's `[sea]` choice; couples the channel into [`Plant::step`] in place
 //!   of the two volumes (the default, unchanged, when there is no `[sea]`).
 //! - `rapier_drive` (feature `rapier`): the weir drive as rigid multibody in rapier3d-f64, an
@@ -49,6 +51,7 @@ pub mod rapier_drive;
 pub mod saint_venant;
 mod scale;
 mod sea;
+pub mod sea_response;
 mod sensors;
 pub mod stepper;
 mod uncertain;

@@ -770,3 +770,24 @@ impl Plant {
         }
     }
 }
+
+impl SaintVenantBasin {
+    /// Build the channel for `plant`'s hydraulics (see `from_network`). The plant must be the
+    /// two-volume flume: two volumes (sea first, the one with the weir), one orifice between
+    /// them, one weir on the sea, pumps into the sea.
+    pub fn from_plant(plant: &Plant, cfg: SaintVenantConfig) -> Result<Self, SeaModelError> {
+        Self::from_network(&plant.net, plant.solver.max_substep_s, cfg)
+    }
+}
+
+impl SaintVenantConfig {
+    /// `base` with `total` cells split over the plant's three sections by
+    /// [`crate::saint_venant::split_cells`] (what a model file's `[sea] cells = N` means).
+    pub fn with_total_cells(
+        plant: &Plant,
+        total: usize,
+        base: SaintVenantConfig,
+    ) -> Result<SaintVenantConfig, SeaModelError> {
+        Self::with_total_cells_on(&plant.net, total, base)
+    }
+}

@@ -35,9 +35,18 @@ pub fn read_crate(src: &Path) -> std::io::Result<ModGraph> {
         g.files.insert(module.clone(), path.clone());
         g.refs.entry(module.clone()).or_default();
     }
+    let mut texts = Vec::new();
+    let mut reexports: BTreeMap<ModPath, ModPath> = BTreeMap::new();
     for (path, module) in &files {
         let text = std::fs::read_to_string(path)?;
-        for target in references(&text, module) {
+        for (name, origin) in reexports_of(&text, module) {
+            reexports.insert(name, origin);
+        }
+        texts.push(text);
+    }
+    for ((_, module), text) in files.iter().zip(&texts) {
+        for target in references(text, module) {
+            let target = through_reexports(&reexports, &g.files, target);
             let resolved = longest_module(&g.files, &target);
             if resolved != *module {
                 g.refs.get_mut(module).expect("inserted").insert(resolved);
@@ -84,6 +93,66 @@ fn longest_module(files: &BTreeMap<ModPath, PathBuf>, path: &[String]) -> ModPat
         .map(|n| path[..n].to_vec())
         .find(|p| files.contains_key(p))
         .unwrap_or_default()
+}
+
+/// `pub use` items of a module: `[module.., Name]` → the path it names (`pub use x::Name;`,
+/// `pub use crate::x::{A, B}`), so that `crate::Name` resolves to where `Name` is defined.
+fn reexports_of(text: &str, module: &[String]) -> Vec<(ModPath, ModPath)> {
+    let code = code_of(text);
+    let mut out = Vec::new();
+    for stmt in code.split(';') {
+        let s = stmt.trim();
+        let Some(rest) = s.strip_prefix("pub use ") else {
+            continue;
+        };
+        let rest = rest.trim();
+        // make the path absolute: crate::.., self::.., super::.., or relative to this module
+        let (prefix, tail): (ModPath, &str) = if let Some(r) = rest.strip_prefix("crate::") {
+            (Vec::new(), r)
+        } else if let Some(r) = rest.strip_prefix("self::") {
+            (module.to_vec(), r)
+        } else if let Some(r) = rest.strip_prefix("super::") {
+            (module[..module.len().saturating_sub(1)].to_vec(), r)
+        } else {
+            (module.to_vec(), rest)
+        };
+        let (paths, _) = parse_tail(tail, 0);
+        for p in paths {
+            let Some(name) = p.last() else { continue };
+            let mut origin = prefix.clone();
+            origin.extend(p.iter().cloned());
+            let mut alias = module.to_vec();
+            alias.push(name.clone());
+            if alias != origin {
+                out.push((alias, origin));
+            }
+        }
+    }
+    out
+}
+
+/// `target` with a re-exported prefix replaced by the path it re-exports (a few hops at most).
+fn through_reexports(
+    reexports: &BTreeMap<ModPath, ModPath>,
+    files: &BTreeMap<ModPath, PathBuf>,
+    mut target: ModPath,
+) -> ModPath {
+    for _ in 0..4 {
+        let m = longest_module(files, &target);
+        if m.len() >= target.len() {
+            return target;
+        }
+        let alias: ModPath = target[..m.len() + 1].to_vec();
+        match reexports.get(&alias) {
+            Some(origin) => {
+                let mut t = origin.clone();
+                t.extend(target[m.len() + 1..].iter().cloned());
+                target = t;
+            }
+            None => return target,
+        }
+    }
+    target
 }
 
 /// The code of a file without comments and without its `#[cfg(test)]` tail.

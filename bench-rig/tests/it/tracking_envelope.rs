@@ -45,7 +45,15 @@ fn scenario_text(mean: f64, range: f64, period: f64, ratio: f64, psi: f64) -> St
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 10, ..ProptestConfig::default() })]
+    // a failure's seed is saved beside this file (tracking_envelope.proptest-regressions), not
+    // in proptest's default folder for a binary's main.rs
+    #![proptest_config(ProptestConfig {
+        cases: 10,
+        failure_persistence: Some(Box::new(
+            proptest::test_runner::FileFailurePersistence::WithSource("proptest-regressions"),
+        )),
+        ..ProptestConfig::default()
+    })]
     #[test]
     fn ipi_error_after_transient_stays_under_the_bound(mean in 31.0f64..36.0, range in 0.5f64..2.0,
                                                         period in 360.0f64..960.0, ratio in 0.0f64..0.2,

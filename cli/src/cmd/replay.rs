@@ -7,7 +7,7 @@ use std::path::PathBuf;
 /// `tidebench replay`.
 #[derive(clap::Args)]
 pub struct ReplayArgs {
-    /// A recording-<controller>.csv with its run's summary.json beside it.
+    /// A recording-NAME.csv with its run's summary.json beside it.
     recording: PathBuf,
     /// The scenario file, when it is no longer where the summary says.
     #[arg(long)]

@@ -18,7 +18,7 @@ pub struct TuneArgs {
     #[arg(long)]
     out: PathBuf,
     /// Change the plant before tuning, `component.field=factor` (repeatable), e.g.
-    /// `weir.discharge_coefficient=1.3`; kept in the tuned scenario's [plant].
+    /// `weir.discharge_coefficient=1.3`; kept in the tuned scenario's plant table.
     #[arg(long = "scale")]
     scales: Vec<String>,
     /// Step tests with independent noise seeds (the uncertainty is their spread).

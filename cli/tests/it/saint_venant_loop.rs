@@ -7,7 +7,7 @@
 use bench_rig::run::recording_file_name;
 use bench_rig::scenario::{self, Scenario};
 use bench_rig::summary::{plant_for, run_scenario, run_scenario_with, Summary};
-use plant_emulator::saint_venant::fit_harmonic;
+use plant_emulator::sea_response::fit_harmonic;
 use reports::columns::Columns;
 use std::path::PathBuf;
 use testkit::repo;

@@ -5,9 +5,8 @@
 use crate::common::{nominal, NOMINAL};
 use plant_emulator::hydraulics::G_M_S2;
 use plant_emulator::parse_model;
-use plant_emulator::saint_venant::{
-    crest_forced_run, inlet_response, SaintVenantBasin, SaintVenantConfig, SeaModel, SeaModelError,
-};
+use plant_emulator::saint_venant::{SaintVenantBasin, SaintVenantConfig, SeaModelError};
+use plant_emulator::sea_response::{crest_forced_run, inlet_response, SeaModel};
 
 fn sv() -> SeaModel {
     SeaModel::SaintVenant(SaintVenantConfig::default())

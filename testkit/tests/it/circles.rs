@@ -29,6 +29,15 @@ fn the_circle_check_finds_a_planted_circle_and_passes_a_layered_crate() {
     members.pop();
     members.sort();
     assert_eq!(members, ["a", "b", "c"], "{found:?}");
+    // a circle through a re-export at the root is still a circle
+    write(
+        &d,
+        "src/lib.rs",
+        "pub mod a;\npub mod b;\npub mod c;\npub use a::T;\n",
+    );
+    write(&d, "src/c/inner.rs", "pub fn f() -> crate::T { todo!() }\n");
+    let g = read_crate(&d.join("src")).unwrap();
+    assert_eq!(circles(&g).len(), 1, "{:?}", circles(&g));
     // break it: c no longer names a
     write(
         &d,
