@@ -31,38 +31,7 @@ pub struct Case {
     pub duration_s: f64,
 }
 
-/// A generated recording (one row per control period).
-#[derive(Clone, Debug)]
-pub struct Recording {
-    /// t \[s\].
-    pub t_s: Vec<f64>,
-    /// Command sent \[steps\].
-    pub u_steps: Vec<f64>,
-    /// Inlet probe \[cm\].
-    pub probe_inlet_cm: Vec<f64>,
-    /// Weir potentiometer \[mm\].
-    pub weir_pot_mm: Vec<f64>,
-    /// Sea probe \[cm\].
-    pub probe_sea_cm: Vec<f64>,
-}
-
-impl Recording {
-    /// CSV text with header `t_s,u_steps,probe_inlet_cm,weir_pot_mm,probe_sea_cm`.
-    pub fn to_csv(&self) -> String {
-        let mut s = String::from("t_s,u_steps,probe_inlet_cm,weir_pot_mm,probe_sea_cm\n");
-        for k in 0..self.t_s.len() {
-            s.push_str(&format!(
-                "{},{},{},{},{}\n",
-                self.t_s[k],
-                self.u_steps[k],
-                self.probe_inlet_cm[k],
-                self.weir_pot_mm[k],
-                self.probe_sea_cm[k]
-            ));
-        }
-        s
-    }
-}
+pub use super::recording::Recording;
 
 fn quantise(x: f64, q: f64) -> f64 {
     (x / q).round() * q
