@@ -12,6 +12,7 @@ use std::path::Path;
 use wire::Seconds;
 
 pub use crate::verdict::Verdict;
+use crate::verdict::{not_measured, Window};
 
 /// A controller's part of summary.json.
 #[derive(Clone, Debug, Serialize)]
@@ -60,21 +61,31 @@ pub struct ComparisonResult {
     pub ratio: f64,
     /// The smallest ratio that passes.
     pub min_ratio: f64,
-    /// `ratio >= min_ratio` (false for a NaN ratio).
+    /// `ratio >= min_ratio` (false for a NaN ratio), and both runs measured it: each completed
+    /// and has enough valid samples in the metric's window (`verdict::MIN_VALID_FRACTION`).
     pub passed: bool,
+    /// Why the comparison failed when the ratio alone does not say it (a run that did not
+    /// complete, a window without enough valid samples); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
 }
 
 impl ComparisonResult {
-    /// `metric A / B = ratio (must be >= min): pass|FAIL`.
+    /// `metric A / B = ratio (must be >= min): pass|FAIL`, and the reason of a failure the
+    /// ratio does not show.
     pub fn line(&self) -> String {
         format!(
-            "{} {} / {} = {:.2} (must be >= {}): {}",
+            "{} {} / {} = {:.2} (must be >= {}): {}{}",
             self.metric,
             self.numerator,
             self.denominator,
             self.ratio,
             self.min_ratio,
-            if self.passed { "pass" } else { "FAIL" }
+            if self.passed { "pass" } else { "FAIL" },
+            self.reason
+                .as_ref()
+                .map(|r| format!(" ({r})"))
+                .unwrap_or_default()
         )
     }
 }
@@ -247,28 +258,32 @@ fn verdicts(spec: &ControllerSpec, run: &ControllerRun) -> Vec<Verdict> {
     let t = &spec.thresholds;
     let m = &run.metrics;
     let mut v = Vec::new();
-    let mut max = |check: &str, limit: Option<f64>, value: f64| {
+    // A threshold over a window without enough valid samples fails with the reason: a figure
+    // over nothing (ITSE 0.0 of an all-NaN run) is not a measurement that can pass.
+    let mut max = |check: &str, limit: Option<f64>, value: f64, window: Window| {
         if let Some(limit) = limit {
-            v.push(Verdict {
-                check: check.into(),
+            v.push(Verdict::at_most(
+                check,
                 limit,
                 value,
-                passed: value <= limit,
-            });
+                not_measured(m, window),
+            ));
         }
     };
-    max("itse_cm2_s2", t.itse_max_cm2_s2, m.itse_cm2_s2);
+    max("itse_cm2_s2", t.itse_max_cm2_s2, m.itse_cm2_s2, Window::Run);
     max(
         "max_abs_error_after_transient_cm",
         t.max_abs_error_after_transient_cm,
         m.max_abs_error_after_transient_cm,
+        Window::AfterTransient,
     );
     max(
         "rms_error_after_transient_cm",
         t.rms_error_after_transient_cm,
         m.rms_error_after_transient_cm,
+        Window::AfterTransient,
     );
-    max("tv_u_steps", t.tv_u_max_steps, m.tv_u_steps);
+    max("tv_u_steps", t.tv_u_max_steps, m.tv_u_steps, Window::Run);
     if t.must_complete.unwrap_or(true) {
         let done = run.outcome == Outcome::Completed;
         v.push(Verdict {
@@ -276,8 +291,10 @@ fn verdicts(spec: &ControllerSpec, run: &ControllerRun) -> Vec<Verdict> {
             limit: 1.0,
             value: done as u8 as f64,
             passed: done,
+            reason: None,
         });
     }
+    v.push(crate::verdict::valid_samples(m));
     v
 }
 
@@ -356,10 +373,7 @@ pub fn run_scenario_with(
                 sc,
                 &plant,
                 f,
-                run.true_error_metrics
-                    .as_ref()
-                    .unwrap_or(&run.metrics)
-                    .itse_cm2_s2,
+                run.true_error_metrics.as_ref().unwrap_or(&run.metrics),
             ));
         }
         let passed = verdicts.iter().all(|v| v.passed);
@@ -385,13 +399,23 @@ pub fn run_scenario_with(
             },
             _ => f64::NAN,
         };
+        // A ratio with a side that did not measure its metric passes on nothing: refused.
+        let reason = [&c.numerator, &c.denominator].iter().find_map(|n| {
+            let r = &find(n)?.run;
+            if r.outcome != Outcome::Completed {
+                return Some(format!("`{n}` did not complete ({:?})", r.outcome));
+            }
+            not_measured(&r.metrics, Window::of_metric(&c.metric))
+                .map(|why| format!("`{n}`: {why}"))
+        });
         comparisons.push(ComparisonResult {
             metric: c.metric.clone(),
             numerator: c.numerator.clone(),
             denominator: c.denominator.clone(),
             ratio,
             min_ratio: c.min_ratio,
-            passed: ratio >= c.min_ratio,
+            passed: reason.is_none() && ratio >= c.min_ratio,
+            reason,
         });
     }
     let passed = controllers.iter().all(|c| c.passed) && comparisons.iter().all(|c| c.passed);
@@ -472,7 +496,12 @@ pub fn failures(s: &Summary) -> Vec<String> {
     let mut out = Vec::new();
     for c in &s.controllers {
         for v in c.verdicts.iter().filter(|v| !v.passed) {
-            if v.check == "completed" {
+            if let Some(why) = &v.reason {
+                out.push(format!(
+                    "{} / {}: {}: {why}",
+                    s.scenario, c.run.name, v.check
+                ));
+            } else if v.check == "completed" {
                 out.push(format!(
                     "{} / {}: the run did not complete ({:?})",
                     s.scenario, c.run.name, c.run.outcome
@@ -497,6 +526,13 @@ pub fn failures(s: &Summary) -> Vec<String> {
         }
     }
     for c in s.comparisons.iter().filter(|c| !c.passed) {
+        if let Some(why) = &c.reason {
+            out.push(format!(
+                "{}: {} {} / {}: {why}",
+                s.scenario, c.metric, c.numerator, c.denominator
+            ));
+            continue;
+        }
         out.push(format!(
             "{}: {} {} / {} = {:.3} is below the required {} by {:.3}",
             s.scenario,

@@ -9,6 +9,7 @@ use crate::run::{prepare, Lockstep, Outcome, Row, RowSink};
 use crate::scenario::{Scenario, SweepSpec};
 use crate::summary::plant_for;
 use crate::transport::{InProcessController, InProcessPlant};
+use crate::verdict::{enough_valid, Window, MIN_VALID_FRACTION};
 use plant_emulator::Plant;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -33,6 +34,30 @@ pub struct RunFigures {
     pub rms_error_after_transient_cm: f64,
     /// Total variation of the command \[steps\].
     pub tv_u_steps: f64,
+    /// Periods run.
+    pub samples: u64,
+    /// Periods whose measured error was finite.
+    pub valid_samples: u64,
+    /// Periods from `transient_s` on.
+    pub samples_after_transient: u64,
+    /// Of those, the periods whose measured error was finite.
+    pub valid_samples_after_transient: u64,
+}
+
+impl RunFigures {
+    /// Whether this run measured `metric`: it completed and the metric's window has enough
+    /// valid samples (`verdict::enough_valid`). A gate counts a run that did not as its worst
+    /// value.
+    pub fn measured(&self, metric: &str) -> bool {
+        let (valid, of) = match Window::of_metric(metric) {
+            Window::Run => (self.valid_samples, self.samples),
+            Window::AfterTransient => (
+                self.valid_samples_after_transient,
+                self.samples_after_transient,
+            ),
+        };
+        self.completed && enough_valid(valid, of)
+    }
 }
 
 /// One run of the sweep.
@@ -89,13 +114,21 @@ pub struct GateVerdict {
     pub metric: String,
     /// The quantile gated, in (0, 1].
     pub quantile: f64,
-    /// That quantile of the metric over the runs (nearest rank; NaN when no run has a finite
-    /// value).
+    /// That quantile of the metric over the runs (nearest rank), a run that did not measure
+    /// it (did not complete, too few valid samples in the metric's window, a non-finite value)
+    /// counted as +infinity, the worst; +infinity when the quantile reaches such a run, NaN
+    /// when the controller has no run.
     pub value: f64,
     /// The gate's limit.
     pub max: f64,
-    /// `value <= max` (false for a NaN value).
+    /// `value <= max` (false for an infinite or NaN value).
     pub passed: bool,
+    /// Runs of the controller that did not measure the metric, and so counted as the worst.
+    pub unmeasured_runs: u64,
+    /// Why the gate failed when the value alone does not say it (its quantile reaches a run
+    /// that did not measure the metric, or there is no run); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
 }
 
 /// The sweep's summary: the same whether made at once or merged from shares.
@@ -214,6 +247,10 @@ fn one_run(sc: &Scenario, base: &Plant, sw: &SweepSpec, i: u64) -> Result<SweepR
             max_abs_error_after_transient_cm: m.max_abs_error_after_transient_cm,
             rms_error_after_transient_cm: m.rms_error_after_transient_cm,
             tv_u_steps: m.tv_u_steps,
+            samples: m.samples,
+            valid_samples: m.valid_samples(),
+            samples_after_transient: m.samples_after_transient,
+            valid_samples_after_transient: m.valid_samples_after_transient,
         });
     }
     Ok(SweepRun {
@@ -284,6 +321,21 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
     s[rank - 1]
 }
 
+/// The quantile q of a gate's values (nearest rank on the sorted values, +infinity kept: it is
+/// a run that did not measure the metric; NaN if empty).
+pub fn gate_quantile(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut s: Vec<f64> = v
+        .iter()
+        .map(|x| if x.is_nan() { f64::INFINITY } else { *x })
+        .collect();
+    s.sort_by(|a, b| a.total_cmp(b));
+    let rank = ((q * s.len() as f64).ceil() as usize).clamp(1, s.len());
+    s[rank - 1]
+}
+
 fn metric(f: &RunFigures, name: &str) -> Option<f64> {
     Some(match name {
         "itse_cm2_s2" => f.itse_cm2_s2,
@@ -348,26 +400,49 @@ pub fn merge(sc: &Scenario, parts: &[SweepPart]) -> Result<SweepSummary, SweepEr
     }
     let mut gates = Vec::new();
     for g in &sw.gates {
-        let vals: Vec<f64> = results
+        if !metrics.contains(&g.metric.as_str()) {
+            return Err(SweepError(format!(
+                "[[sweep.gate]] metric `{}` is not one of {metrics:?}",
+                g.metric
+            )));
+        }
+        let figures: Vec<&RunFigures> = results
             .iter()
             .filter_map(|r| r.controllers.iter().find(|f| f.controller == g.controller))
-            .map(|f| {
-                metric(f, &g.metric).ok_or_else(|| {
-                    SweepError(format!(
-                        "[[sweep.gate]] metric `{}` is not one of {metrics:?}",
-                        g.metric
-                    ))
-                })
+            .collect();
+        // A run that did not measure the metric is the worst run, never left out: a quantile
+        // over the runs that happened to be measured would pass on nothing.
+        let vals: Vec<f64> = figures
+            .iter()
+            .map(|f| match metric(f, &g.metric) {
+                Some(x) if x.is_finite() && f.measured(&g.metric) => x,
+                _ => f64::INFINITY,
             })
-            .collect::<Result<_, _>>()?;
-        let value = quantile(&vals, g.quantile);
+            .collect();
+        let unmeasured = vals.iter().filter(|x| x.is_infinite()).count() as u64;
+        let value = gate_quantile(&vals, g.quantile);
+        let reason = if figures.is_empty() {
+            Some(format!("no run of `{}`", g.controller))
+        } else if value.is_infinite() {
+            Some(format!(
+                "the q = {} quantile reaches a run that did not measure `{}`: {unmeasured} of {} runs did not complete or had valid samples below {:.0} % of the window",
+                g.quantile,
+                g.metric,
+                figures.len(),
+                MIN_VALID_FRACTION * 100.0
+            ))
+        } else {
+            None
+        };
         gates.push(GateVerdict {
             controller: g.controller.clone(),
             metric: g.metric.clone(),
             quantile: g.quantile,
             value,
             max: g.max,
-            passed: value <= g.max,
+            passed: reason.is_none() && value <= g.max,
+            unmeasured_runs: unmeasured,
+            reason,
         });
     }
     Ok(SweepSummary {

@@ -52,6 +52,19 @@ pub struct TrackingMetrics {
     pub reversals: u64,
     /// Samples whose error was not finite; they are excluded from the sums and counted here.
     pub non_finite_errors: u64,
+    /// Control periods that start at or after `transient_s` (the "after transient" window).
+    pub samples_after_transient: u64,
+    /// Of those, the periods whose error was finite: the samples the "after transient" figures
+    /// are taken over (0 when the window is empty or every error in it was non-finite).
+    pub valid_samples_after_transient: u64,
+}
+
+impl TrackingMetrics {
+    /// Periods whose error was finite, over the whole run: the samples ITSE, ISE, IAE, ITAE,
+    /// RMS and max abs(e) are taken over (`samples - non_finite_errors`).
+    pub fn valid_samples(&self) -> u64 {
+        self.samples.saturating_sub(self.non_finite_errors)
+    }
 }
 
 /// Streaming accumulator; `push` once per control period, `finish` at the end.
@@ -73,6 +86,8 @@ pub struct MetricsAccumulator {
     last_dir: i8,
     non_finite: u64,
     run_length: f64,
+    samples_after: u64,
+    valid_after: u64,
 }
 
 impl MetricsAccumulator {
@@ -95,6 +110,8 @@ impl MetricsAccumulator {
             last_dir: 0,
             non_finite: 0,
             run_length: 0.0,
+            samples_after: 0,
+            valid_after: 0,
         }
     }
 
@@ -115,6 +132,8 @@ impl MetricsAccumulator {
             }
         }
         self.last_u = Some(u.count());
+        let after = t >= self.transient_s;
+        self.samples_after += after as u64;
         if !e_cm.is_finite() {
             self.non_finite += 1;
             return;
@@ -126,7 +145,8 @@ impl MetricsAccumulator {
         self.iae += ae * dt;
         self.itae += t * ae * dt;
         self.max_abs = self.max_abs.max(ae);
-        if t >= self.transient_s {
+        if after {
+            self.valid_after += 1;
             self.max_abs_after = self.max_abs_after.max(ae);
             self.ise_after += e2 * dt;
             self.t_after += dt;
@@ -151,6 +171,8 @@ impl MetricsAccumulator {
             tv_u_steps: self.tv,
             reversals: self.reversals,
             non_finite_errors: self.non_finite,
+            samples_after_transient: self.samples_after,
+            valid_samples_after_transient: self.valid_after,
         }
     }
 }
@@ -211,6 +233,20 @@ mod tests {
         assert_eq!(m.non_finite_errors, 1);
         assert!(m.ise_cm2_s.is_finite());
         assert_eq!(m.ise_cm2_s, 2.0);
+        assert_eq!(m.valid_samples(), 2);
+    }
+
+    #[test]
+    fn the_after_transient_window_counts_its_periods_and_its_valid_ones() {
+        // transient 0.5 s, h = 0.1 s: periods 5 and 6 start at or after it; one of them is NaN.
+        let m = run(&[1.0, 1.0, 1.0, 1.0, 1.0, f64::NAN, 0.2], &[0; 7], 0.1);
+        assert_eq!(m.samples_after_transient, 2);
+        assert_eq!(m.valid_samples_after_transient, 1);
+        // A run that ends before the transient has an empty window.
+        let short = run(&[1.0, 1.0, 1.0], &[0; 3], 0.1);
+        assert_eq!(short.samples_after_transient, 0);
+        assert_eq!(short.valid_samples_after_transient, 0);
+        assert_eq!(short.valid_samples(), 3);
     }
 
     proptest! {

@@ -159,6 +159,11 @@ pub struct FaultReport {
     /// Longest time, in periods, from the start of a stretch of corrupted controlled readings to
     /// the last change of the command inside it (0: held from the first corrupted period on).
     pub max_periods_to_safe_state: u64,
+    /// Control periods the tally saw (the run's periods).
+    pub periods: u64,
+    /// Periods whose controlled reading a corrupting fault (`nan`, `dropout`, `out_of_range`
+    /// on the controlled sensor) changed: what `safe_state_within_periods` is checked over.
+    pub corrupted_periods: u64,
     /// Counters of the fault layer itself (in-process runs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub link: Option<LinkCounters>,
@@ -180,6 +185,8 @@ pub struct FaultTally {
     prev_u: Option<i64>,
     run_pos: Option<u64>,
     max_to_safe: u64,
+    periods: u64,
+    corrupted: u64,
 }
 
 impl FaultTally {
@@ -211,6 +218,8 @@ impl FaultTally {
             prev_u: None,
             run_pos: None,
             max_to_safe: 0,
+            periods: 0,
+            corrupted: 0,
         }
     }
 
@@ -226,7 +235,9 @@ impl FaultTally {
             self.travel_max_mm = self.travel_max_mm.max(*x);
         }
         let u = row.out.u.0;
+        self.periods += 1;
         if row.fault_effect & self.corrupt_mask != 0 {
+            self.corrupted += 1;
             let pos = self.run_pos.map(|p| p + 1).unwrap_or(0);
             self.run_pos = Some(pos);
             if self.prev_u.is_some_and(|p| p != u) {
@@ -259,6 +270,8 @@ impl FaultTally {
             travel_min_mm: self.travel_min_mm,
             travel_max_mm: self.travel_max_mm,
             max_periods_to_safe_state: self.max_to_safe,
+            periods: self.periods,
+            corrupted_periods: self.corrupted,
             link: None,
             actuator: None,
         }
@@ -266,28 +279,36 @@ impl FaultTally {
 }
 
 /// The `[faults.must_hold]` verdicts of one controller's run.
-/// `itse_cm2_s2`: the run's ITSE on the true (noise-free) error when the plant has it, else on
-/// the measured one (a sensor fault corrupts the measured error itself).
+/// `itse`: the run's metrics on the true (noise-free) error when the plant has it, else on the
+/// measured one (a sensor fault corrupts the measured error itself); `true_itse_cm2_s2` is its
+/// ITSE.
+///
+/// No invariant passes on nothing: each fails with its reason when the run had no period;
+/// `weir_within_travel_mm` when the plant has no crest-travel channel to check;
+/// `safe_state_within_periods` when no corrupting fault acted on the controlled reading (there
+/// was nothing to hold); `true_itse_cm2_s2` when its window has too few valid samples
+/// (`verdict::MIN_VALID_FRACTION`).
 pub fn verdicts(
     sc: &Scenario,
     plant: &Plant,
     report: &FaultReport,
-    itse_cm2_s2: f64,
+    itse: &reports::TrackingMetrics,
 ) -> Vec<Verdict> {
     let Some(m) = sc.file.fault_settings.as_ref().map(|s| &s.must_hold) else {
         return Vec::new();
     };
+    let no_period = (report.periods == 0).then(|| "no control period was run".to_string());
     let mut v = Vec::new();
-    let mut max = |check: &str, limit: f64, value: f64| {
-        v.push(Verdict {
-            check: check.into(),
+    let mut max = |check: &str, limit: f64, value: f64, why: Option<String>| {
+        v.push(Verdict::at_most(
+            check,
             limit,
             value,
-            passed: value <= limit,
-        })
+            no_period.clone().or(why),
+        ))
     };
     if m.no_nan_command {
-        max("no_nan_command", 0.0, report.nan_commands as f64);
+        max("no_nan_command", 0.0, report.nan_commands as f64, None);
     }
     if m.weir_within_travel {
         let (lo, hi) = plant.travel_limits();
@@ -301,17 +322,31 @@ pub fn verdicts(
         let out = (lo_mm - report.travel_min_mm)
             .max(report.travel_max_mm - hi_mm)
             .max(0.0);
-        max("weir_within_travel_mm", 0.0, out);
+        let why = travel_index(plant).is_none().then(|| {
+            format!(
+                "model `{}` has no crest-travel truth channel (mm): the travel cannot be checked",
+                plant.name()
+            )
+        });
+        max("weir_within_travel_mm", 0.0, out, why);
     }
     if let Some(n) = m.safe_state_within_periods {
+        let why = (report.corrupted_periods == 0).then(|| {
+            format!(
+                "no corrupting fault (nan, dropout, out_of_range) acted on the controlled sensor `{}`: there was nothing to hold",
+                sc.file.scenario.controlled_sensor.get_ref()
+            )
+        });
         max(
             "safe_state_within_periods",
             n as f64,
             report.max_periods_to_safe_state as f64,
+            why,
         );
     }
     if let Some(limit) = m.itse_max_cm2_s2 {
-        max("true_itse_cm2_s2", limit, itse_cm2_s2);
+        let why = crate::verdict::not_measured(itse, crate::verdict::Window::Run);
+        max("true_itse_cm2_s2", limit, itse.itse_cm2_s2, why);
     }
     v
 }

@@ -588,6 +588,27 @@ impl Scenario {
         }
     }
 
+    /// The periods of a run length given on a command line (`--duration-s`), as
+    /// [`periods_of_duration`], and refused when the run would end before the scenario's
+    /// `transient_s` (no period starting at or after it: the after-transient window would be
+    /// empty); the error names the flag, the field and its file:line:col.
+    pub fn periods_with_duration(&self, duration_s: f64) -> Result<u64, String> {
+        let h = *self.file.scenario.control_period_s.get_ref();
+        let n = periods_of_duration(duration_s, h)?;
+        if let Some(tr) = &self.file.scenario.transient_s {
+            let last_start = (n - 1) as f64 * h;
+            if *tr.get_ref() > last_start {
+                let (line, col) = line_col(&self.text, tr.span().start);
+                return Err(format!(
+                    "--duration-s {duration_s}: the run's last period starts at {last_start} s, before `transient_s` = {} s ({}:{line}:{col}: field `transient_s`): the after-transient window would be empty",
+                    tr.get_ref(),
+                    self.path.display()
+                ));
+            }
+        }
+        Ok(n)
+    }
+
     /// Start of the "after transient" window \[s\]: `transient_s`, or 0 when unset.
     pub fn transient_s(&self) -> f64 {
         self.file
@@ -770,6 +791,23 @@ fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
                 "transient_s",
                 "a time in [0, duration_s) in s",
                 format!("{x}"),
+            ));
+        }
+    }
+    check_reference(&file.reference, *h.control_period_s.get_ref(), text, &shown)?;
+    let periods_run = periods.round();
+    if let Some(tr) = &h.transient_s {
+        // The run's last period starts at (n - 1) h (the loop's t = k h): a transient after it
+        // leaves the "after transient" window empty, and its thresholds would gate nothing.
+        let last_start = (periods_run - 1.0).max(0.0) * *h.control_period_s.get_ref();
+        if *tr.get_ref() > last_start {
+            return Err(at(
+                tr.span(),
+                "transient_s",
+                &format!(
+                    "a time no later than the start of the run's last control period ({last_start} s), so the after-transient window holds a period"
+                ),
+                format!("{}", tr.get_ref()),
             ));
         }
     }
@@ -1011,6 +1049,144 @@ fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
         }
     }
     Ok(file)
+}
+
+/// The fewest control periods per period of a periodic reference's fastest component: 2, the
+/// Nyquist limit. The controller samples the reference once per control period h; a sinusoid
+/// of a period below 2 h is indistinguishable, at those samples, from a slower one (it aliases),
+/// so nothing faster can even be represented, let alone tracked (`period_s = 0` or `5e-324`
+/// made every sample NaN). The bound is a floor against nonsense, not a statement of what the
+/// flume can follow: how well a slower period is tracked is what the thresholds measure.
+pub const MIN_PERIODS_PER_REFERENCE_PERIOD: f64 = 2.0;
+
+/// Byte offset of the value of `key` in the `[reference]` table (or of the table, or 0): the
+/// reference's fields are plain numbers (its table is tagged by `kind`, which spans do not
+/// survive), so their place is found in the text.
+fn reference_field_offset(text: &str, key: &str) -> usize {
+    let Some(table) = text.find("[reference]") else {
+        return 0;
+    };
+    let mut next = table;
+    for line in text[table..].split_inclusive('\n') {
+        let start = next;
+        next += line.len();
+        if start == table {
+            continue; // the `[reference]` line itself
+        }
+        let trimmed = line.trim_start();
+        if trimmed.starts_with('[') {
+            break;
+        }
+        if let Some(value) = trimmed
+            .strip_prefix(key)
+            .and_then(|rest| rest.trim_start().strip_prefix('='))
+        {
+            return start + line.len() - value.trim_start().len();
+        }
+    }
+    table
+}
+
+/// Refuses a reference that is not finite, or a periodic one whose period is not finite and at
+/// least [`MIN_PERIODS_PER_REFERENCE_PERIOD`] control periods (of its fastest component, M4 for
+/// a tide), or whose amplitude or range is not finite and >= 0: such a reference makes every
+/// sample NaN (or aliased), and a run of it would gate nothing.
+fn check_reference(
+    r: &ReferenceSpec,
+    h: f64,
+    text: &str,
+    shown: &str,
+) -> Result<(), ScenarioError> {
+    let bad = |field: &str, expected: String, found: f64| {
+        let (line, col) = line_col(text, reference_field_offset(text, field));
+        Err(ScenarioError::Invalid {
+            path: shown.to_string(),
+            line,
+            col,
+            message: format!("field `{field}`: expected {expected}, found {found}"),
+        })
+    };
+    let finite = |field: &str, what: &str, x: f64| {
+        if x.is_finite() {
+            Ok(())
+        } else {
+            bad(field, format!("a finite {what}"), x)
+        }
+    };
+    let non_negative = |field: &str, what: &str, x: f64| {
+        if x.is_finite() && x >= 0.0 {
+            Ok(())
+        } else {
+            bad(field, format!("a finite {what} >= 0"), x)
+        }
+    };
+    // `fastest` is how many times faster than `period_s` the fastest component is (2 for M4).
+    let period = |x: f64, fastest: f64| {
+        let min = MIN_PERIODS_PER_REFERENCE_PERIOD * h * fastest;
+        if x.is_finite() && x >= min {
+            Ok(())
+        } else {
+            bad(
+                "period_s",
+                format!(
+                    "a finite period of at least {min} s ({MIN_PERIODS_PER_REFERENCE_PERIOD} control periods of {h} s{})",
+                    if fastest > 1.0 { " for its M4 half-period" } else { "" }
+                ),
+                x,
+            )
+        }
+    };
+    match *r {
+        ReferenceSpec::Sinusoid {
+            mean_cm,
+            amplitude_cm,
+            period_s,
+            phase_deg,
+        } => {
+            finite("mean_cm", "level in cm", mean_cm)?;
+            non_negative("amplitude_cm", "amplitude in cm", amplitude_cm)?;
+            period(period_s, 1.0)?;
+            finite("phase_deg", "phase in deg", phase_deg)?;
+        }
+        ReferenceSpec::Tide {
+            mean_cm,
+            range_cm,
+            period_s,
+            ratio_a4_a2,
+            psi_deg,
+        } => {
+            finite("mean_cm", "level in cm", mean_cm)?;
+            non_negative("range_cm", "range in cm", range_cm)?;
+            period(period_s, 2.0)?;
+            non_negative("ratio_a4_a2", "amplitude ratio", ratio_a4_a2)?;
+            finite("psi_deg", "phase in deg", psi_deg)?;
+        }
+        ReferenceSpec::Triangle {
+            mean_cm,
+            amplitude_cm,
+            period_s,
+        } => {
+            finite("mean_cm", "level in cm", mean_cm)?;
+            non_negative("amplitude_cm", "amplitude in cm", amplitude_cm)?;
+            period(period_s, 1.0)?;
+        }
+        ReferenceSpec::Constant { level_cm } => finite("level_cm", "level in cm", level_cm)?,
+        ReferenceSpec::Gauge {
+            start_h,
+            duration_h,
+            compression,
+            mean_cm,
+            range_cm,
+            ..
+        } => {
+            finite("start_h", "start in h", start_h)?;
+            finite("duration_h", "duration in h", duration_h)?;
+            finite("compression", "compression", compression)?;
+            finite("mean_cm", "level in cm", mean_cm)?;
+            non_negative("range_cm", "range in cm", range_cm)?;
+        }
+    }
+    Ok(())
 }
 
 /// The key of a `key = value` line that holds byte `offset`, if the offset is in its value.

@@ -28,8 +28,7 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
     let hil = &a.hil;
     if let (TransportArg::Zenoh, Some(d)) = (hil.transport, hil.duration_s) {
         // The plant emulator runs `d` s; the summary states the same run length.
-        let h = *sc.file.scenario.control_period_s.get_ref();
-        bench_rig::scenario::periods_of_duration(d, h).map_err(CliError::input)?;
+        sc.periods_with_duration(d).map_err(CliError::input)?;
         *sc.file.scenario.duration_s.get_mut() = d;
     }
     let dir = out::dir_or_default(a.out.clone(), &sc.file.scenario.name);

@@ -141,13 +141,17 @@ pub fn write_sweep_summary(
     let mut failed = false;
     for g in &s.gates {
         println!(
-            "  gate {} {} q{} = {:.4} (max {}): {}",
+            "  gate {} {} q{} = {:.4} (max {}): {}{}",
             g.controller,
             g.metric,
             g.quantile,
             g.value,
             g.max,
-            if g.passed { "pass" } else { "FAIL" }
+            if g.passed { "pass" } else { "FAIL" },
+            g.reason
+                .as_ref()
+                .map(|r| format!(" ({r})"))
+                .unwrap_or_default()
         );
         failed |= !g.passed;
     }

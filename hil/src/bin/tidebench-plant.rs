@@ -509,7 +509,8 @@ fn run() -> Result<ExitCode> {
     let plant = plant_for(&sc, fid).map_err(|e| anyhow::anyhow!("{e}"))?;
     let mut p = prepare(&sc, &plant).map_err(|e| anyhow::anyhow!("{e}"))?;
     if let Some(d) = a.duration_s {
-        p.spec.periods = bench_rig::scenario::periods_of_duration(d, p.spec.h.s())
+        p.spec.periods = sc
+            .periods_with_duration(d)
             .map_err(|e| anyhow::anyhow!(e))?;
     }
     anyhow::ensure!(
