@@ -19,6 +19,7 @@ mod gauge_reference;
 mod mcap_recording;
 mod model_free_family;
 mod no_alloc;
+mod no_pass_on_nothing;
 mod paper_findings;
 mod report_figures;
 mod rule_matches_scenarios;

@@ -13,6 +13,7 @@ mod concealed_independent;
 mod faults_shipped;
 mod hostile_input;
 mod no_data_lost;
+mod no_pass_on_nothing;
 mod replay;
 mod saint_venant_loop;
 mod sweep;
