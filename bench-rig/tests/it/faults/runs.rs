@@ -271,8 +271,12 @@ probability = 0.3
         );
         assert_eq!(r.verdict(name, "no_nan_command"), (true, 0.0));
         assert_eq!(r.verdict(name, "safe_state_within_periods"), (true, 0.0));
+        // The invariants hold, but a run that lost about 18 % of its readings (10 s NaN and
+        // 30 % of 40 s of 120) is not a measurement of its tracking: below the 95 % floor.
+        let (held, lost) = r.verdict(name, "invalid_sample_fraction");
+        assert!(!held && lost > 0.1 && lost < 0.3, "{name}: {lost}");
     }
-    assert!(r.summary.passed);
+    assert!(!r.summary.passed);
 }
 
 #[test]
