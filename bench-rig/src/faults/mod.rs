@@ -152,7 +152,7 @@ pub struct FaultReport {
     /// Periods whose applied command came from a non-finite value.
     pub nan_commands: u64,
     /// Lowest true crest travel over the run, mm (+infinity when the plant has no crest-travel
-    /// truth channel; then `weir_within_travel` cannot fail).
+    /// truth channel; then `weir_within_travel` fails, with nothing to check).
     pub travel_min_mm: f64,
     /// Highest true crest travel over the run, mm (-infinity without that channel).
     pub travel_max_mm: f64,
