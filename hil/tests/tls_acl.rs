@@ -7,8 +7,8 @@
 #![cfg(feature = "tls")]
 
 use hil::config::{tls_lab, LabSubjects, Role, TlsFiles};
-use hil::zenoh::handlers::FifoChannel;
-use hil::zenoh::Wait;
+use zenoh::handlers::FifoChannel;
+use zenoh::Wait;
 use hil::Keys;
 use rcgen::{BasicConstraints, CertificateParams, DnType, IsCa, KeyPair, SanType};
 use std::net::{IpAddr, Ipv4Addr};
@@ -86,14 +86,14 @@ fn subjects() -> LabSubjects {
     }
 }
 
-fn client(port: u16, files: &TlsFiles) -> Result<hil::zenoh::Session, hil::HilError> {
+fn client(port: u16, files: &TlsFiles) -> Result<zenoh::Session, hil::HilError> {
     hil::open(tls_lab(Role::Connect, port, files, None)?)
 }
 
 /// Drains `sub` until `until` says stop or `timeout` passes; returns the payloads seen.
 fn drain(
-    sub: &hil::zenoh::pubsub::Subscriber<
-        hil::zenoh::handlers::FifoChannelHandler<hil::zenoh::sample::Sample>,
+    sub: &zenoh::pubsub::Subscriber<
+        zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>,
     >,
     timeout: Duration,
     until: impl Fn(&[u8]) -> bool,
