@@ -15,6 +15,8 @@
 //! - [`FrameIn`]: decoding wire frames from samples with counted, logged drops;
 //! - [`MonoClock`]: the monotonic nanosecond clock both sides stamp frames with;
 //! - [`ChildGuard`]: a child process that is killed and reaped on drop (no orphans);
+//! - [`BenchWatch`]: a node's watch on the bench that started it (`--exit-with-bench`: the
+//!   node ends when the bench's liveliness token goes, so a killed bench leaves no orphan);
 //! - [`latency`]: HdrHistogram summaries and interval logs;
 //! - [`watchdog`]: the plant's command watchdog and safe state (a state machine counted in
 //!   control periods, no clock).
@@ -317,6 +319,99 @@ impl Drop for ChildGuard {
     }
 }
 
+/// How soon a node started with `--exit-with-bench` notices that its bench is gone, on
+/// loopback: the bench's process ends, the kernel closes its TCP session, the router (the
+/// plant emulator) drops the bench's liveliness token at once and tells every subscriber; the
+/// nodes poll their [`BenchWatch`] at least every 100 ms (the controller every 20 ms, the plant
+/// every period in real time and every 100 ms while it waits for a command). The stated bound
+/// from the bench's death to both node processes gone, safe state included, is this (measured
+/// on loopback: well under half a second; `hil_orphans::` in hil's tests checks it).
+/// A bench that hangs without dying (SIGSTOP) keeps its session until Zenoh's lease expires
+/// (10 s by default), so it is noticed only then.
+pub const BENCH_LOSS_BOUND: Duration = Duration::from_secs(2);
+
+/// What a node knows of its bench's liveliness token `<prefix>/alive/bench`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BenchState {
+    /// Not seen yet (the node is starting, or the bench is not there).
+    NotSeen,
+    /// Seen and still there.
+    Alive,
+    /// Seen, then gone (a Delete sample: the bench ended, was killed, or its session broke).
+    /// Final: a token that comes back later is another bench's, not this node's.
+    Gone,
+}
+
+/// A node's watch on the bench that started it: a liveliness subscriber (with history, so a
+/// token declared before the node subscribed is seen) on [`Keys::alive_bench`]. Non-blocking:
+/// [`BenchWatch::poll`] drains what arrived. Nodes started by hand (a lab, a Python or board
+/// controller) do not declare one and do not depend on any bench.
+pub struct BenchWatch {
+    sub: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<Sample>>,
+    key: String,
+    state: BenchState,
+}
+
+impl std::fmt::Debug for BenchWatch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BenchWatch")
+            .field("key", &self.key)
+            .field("state", &self.state)
+            .finish()
+    }
+}
+
+impl BenchWatch {
+    /// Subscribes to the liveliness of `keys.alive_bench` on `session`.
+    pub fn declare(session: &Session, keys: &Keys) -> Result<BenchWatch, HilError> {
+        let sub = session
+            .liveliness()
+            .declare_subscriber(keys.alive_bench.clone())
+            .history(true)
+            .with(zenoh::handlers::FifoChannel::new(64))
+            .wait()
+            .map_err(HilError::zenoh)?;
+        Ok(BenchWatch {
+            sub,
+            key: keys.alive_bench.clone(),
+            state: BenchState::NotSeen,
+        })
+    }
+
+    /// The bench's token key, for messages.
+    pub fn key(&self) -> &str {
+        &self.key
+    }
+
+    /// Takes what arrived since the last call (never blocks) and returns the state. A Delete
+    /// before any Put is ignored (it is not this node's bench); [`BenchState::Gone`] is final.
+    pub fn poll(&mut self) -> BenchState {
+        while self.state != BenchState::Gone {
+            match self.sub.try_recv() {
+                Ok(Some(s)) => self.state = next_bench_state(self.state, s.kind()),
+                _ => break,
+            }
+        }
+        self.state
+    }
+
+    /// [`BenchWatch::poll`] == [`BenchState::Gone`].
+    pub fn gone(&mut self) -> bool {
+        self.poll() == BenchState::Gone
+    }
+}
+
+/// The watch's state machine: a Put makes a not-yet-seen or alive bench alive, a Delete ends an
+/// alive one; a Delete before any Put and anything after the end change nothing.
+fn next_bench_state(state: BenchState, kind: SampleKind) -> BenchState {
+    match (state, kind) {
+        (BenchState::Gone, _) => BenchState::Gone,
+        (_, SampleKind::Put) => BenchState::Alive,
+        (BenchState::Alive, SampleKind::Delete) => BenchState::Gone,
+        (BenchState::NotSeen, SampleKind::Delete) => BenchState::NotSeen,
+    }
+}
+
 /// A free TCP port on 127.0.0.1 (bound and released; the window for a race is tiny).
 pub fn free_loopback_port() -> Result<u16, HilError> {
     let l = std::net::TcpListener::bind("127.0.0.1:0")?;
@@ -351,6 +446,18 @@ mod tests {
             Keys::new(wire::DEFAULT_PREFIX).record,
             "tidebench/rig0/record"
         );
+    }
+
+    #[test]
+    fn the_bench_is_gone_only_after_it_was_seen_and_for_good() {
+        use BenchState::*;
+        use SampleKind::{Delete, Put};
+        assert_eq!(next_bench_state(NotSeen, Delete), NotSeen);
+        assert_eq!(next_bench_state(NotSeen, Put), Alive);
+        assert_eq!(next_bench_state(Alive, Put), Alive);
+        assert_eq!(next_bench_state(Alive, Delete), Gone);
+        assert_eq!(next_bench_state(Gone, Put), Gone);
+        assert_eq!(next_bench_state(Gone, Delete), Gone);
     }
 
     #[test]

@@ -1,6 +1,15 @@
 //! The `tidebench` CLI's Zenoh side (the CLI calls it for `--transport zenoh`): running one
 //! controller of a scenario over Zenoh with the node binaries `tidebench-plant` and
 //! `tidebench-controller`, and `tidebench latency`.
+//!
+//! The nodes die with the bench. Each node runs in its own process group (a terminal's Ctrl-C
+//! reaches only the bench, not the nodes behind its back) and is started with
+//! `--exit-with-bench`: it watches the bench's liveliness token `<prefix>/alive/bench` and ends
+//! by itself when the token goes, the plant in its safe state ([`crate::BenchWatch`], within
+//! [`crate::BENCH_LOSS_BOUND`]). So every way the bench can end leaves no node behind: a normal
+//! end, an error or a panic (the [`ChildGuard`]s kill and reap them), and SIGKILL, SIGTERM or
+//! SIGINT of the bench (its process ends, its Zenoh session closes, its token goes; the bench
+//! installs no signal handler, the nodes' watch is what ends them).
 
 use crate::args::{FidelityArg, HilArgs, LatencyArgs, ModeArg, Side};
 use crate::latency::{write_interval_log, LatencyHist};
@@ -31,10 +40,20 @@ pub(crate) fn sibling(name: &str) -> Result<PathBuf> {
     Ok(p)
 }
 
+/// The command that starts node binary `name` for the bench: found next to `tidebench`, stdin
+/// closed, in a process group of its own (`process_group(0)`: signals for the bench's group,
+/// such as a terminal's Ctrl-C, do not reach it; the bench ends it, or it ends itself when the
+/// bench's liveliness goes).
+pub(crate) fn node_command(name: &str) -> Result<Proc> {
+    use std::os::unix::process::CommandExt;
+    let mut c = Proc::new(sibling(name)?);
+    c.stdin(Stdio::null()).process_group(0);
+    Ok(c)
+}
+
 fn spawn(name: &str, args: &[String]) -> Result<ChildGuard> {
-    let child = Proc::new(sibling(name)?)
+    let child = node_command(name)?
         .args(args)
-        .stdin(Stdio::null())
         .spawn()
         .with_context(|| format!("starting {name}"))?;
     Ok(ChildGuard::new(name, child))
@@ -103,6 +122,7 @@ fn run_one_inner(
             },
             "--startup-timeout-s".into(),
             a.startup_timeout_s.to_string(),
+            "--exit-with-bench".into(),
         ];
         if let Some(f) = fidelity {
             args.extend([
@@ -143,7 +163,12 @@ fn run_one_inner(
         .map_err(crate::HilError::zenoh)?;
     let mut controller_child = None;
     if !external_controller {
-        let mut args = vec![scenario.clone(), "--controller".into(), spec.name.clone()];
+        let mut args = vec![
+            scenario.clone(),
+            "--controller".into(),
+            spec.name.clone(),
+            "--exit-with-bench".into(),
+        ];
         args.extend(common.iter().cloned());
         controller_child = Some(spawn("tidebench-controller", &args)?);
     } else {

@@ -28,7 +28,6 @@ use bench_rig::scenario::{LawKind, Scenario};
 use bench_rig::summary::{plant_for, BenchError};
 use bench_rig::tune::{self, Tuning};
 use std::path::PathBuf;
-use std::process::{Command as Proc, Stdio};
 use std::time::{Duration, Instant};
 use wire::{Command, Seconds, SensorSample, SeqClass, SeqTracker, Steps};
 use zenoh::handlers::{FifoChannel, FifoChannelHandler};
@@ -419,6 +418,7 @@ pub fn tune(sc: &Scenario, repeats: u32, a: &TuneLinkArgs) -> Result<Tuning, Ben
             a.sample_timeout_s.to_string(),
             "--duration-s".into(),
             (longest + 10.0).to_string(),
+            "--exit-with-bench".into(),
         ];
         if let Some(f) = a.fidelity {
             args.extend([
@@ -430,13 +430,11 @@ pub fn tune(sc: &Scenario, repeats: u32, a: &TuneLinkArgs) -> Result<Tuning, Ben
             ]);
         }
         args.extend(common.iter().cloned());
-        let child = Proc::new(
-            crate::runner::sibling("tidebench-plant").map_err(|e| setup(format!("{e:#}")))?,
-        )
-        .args(&args)
-        .stdin(Stdio::null())
-        .spawn()
-        .map_err(|e| setup(format!("starting tidebench-plant: {e}")))?;
+        let child = crate::runner::node_command("tidebench-plant")
+            .map_err(|e| setup(format!("{e:#}")))?
+            .args(&args)
+            .spawn()
+            .map_err(|e| setup(format!("starting tidebench-plant: {e}")))?;
         plant_child = Some(ChildGuard::new("tidebench-plant", child));
         if a.zenoh_config.is_none() && !crate::wait_for_port(port, startup) {
             return Err(setup(format!(

@@ -12,6 +12,7 @@
 //!   Live ───────────────────► Live     Live / Held{m} ───────────────────────► Held{m + 1}
 //!   Held{m} ──valid command──► Live     Live / Held{m} ──no valid command, missed + 1 = N──► Tripped(NoCommand)
 //!   Live / Held{m} ──controller token gone──► Tripped(PeerLost)
+//!   any ──the bench's token gone (`--exit-with-bench`)──► Tripped(BenchLost), then the plant stops
 //!   Tripped ──valid command (same or a restarted controller)──► Live   (counted as a recovery)
 //! ```
 //!
@@ -56,6 +57,9 @@ pub enum TripCause {
     NoCommand,
     /// The controller's liveliness token went away.
     PeerLost,
+    /// The bench that started the plant went away (`--exit-with-bench`): the plant applies the
+    /// safe state and stops; no command ends this trip.
+    BenchLost,
 }
 
 /// The watchdog's state (see the module doc).
@@ -118,6 +122,12 @@ impl Watchdog {
     /// Returns the state for this period.
     pub fn period(&mut self, fresh: bool) -> WatchState {
         self.state = match (self.state, fresh) {
+            (
+                s @ WatchState::Tripped {
+                    cause: TripCause::BenchLost,
+                },
+                _,
+            ) => s,
             (WatchState::Tripped { .. }, true) => {
                 self.recoveries += 1;
                 WatchState::Live
@@ -151,6 +161,17 @@ impl Watchdog {
                 cause: TripCause::PeerLost,
             };
         }
+    }
+
+    /// The bench's liveliness token is gone: the safe state now, whatever the state was (a trip
+    /// for another cause becomes this one; counted as a trip only if not tripped already).
+    pub fn bench_lost(&mut self) {
+        if !self.tripped() {
+            self.trips += 1;
+        }
+        self.state = WatchState::Tripped {
+            cause: TripCause::BenchLost,
+        };
     }
 
     /// The controller's token is back. The watchdog stays tripped until a valid command.
@@ -243,6 +264,30 @@ mod tests {
         assert_eq!(w.period(true), WatchState::Live);
         assert_eq!(w.target(Some(Steps(9)), Steps(7)), Steps(9));
         assert_eq!((w.trips(), w.recoveries()), (1, 1));
+    }
+
+    #[test]
+    fn a_lost_bench_trips_at_once_from_any_state_and_no_command_ends_it() {
+        for before in 0..3 {
+            let mut w = dog(3, SafeAction::MoveTo(Steps(500)));
+            for _ in 0..before {
+                w.period(false); // live, held 1, held 2
+            }
+            w.bench_lost();
+            let lost = WatchState::Tripped {
+                cause: TripCause::BenchLost,
+            };
+            assert_eq!(w.state(), lost);
+            assert_eq!(w.target(Some(Steps(9)), Steps(7)), Steps(500));
+            assert_eq!(w.period(true), lost, "a command does not end it");
+            assert_eq!((w.trips(), w.recoveries()), (1, 0));
+        }
+        // Already tripped for another cause: the cause changes, not the trip count.
+        let mut w = dog(1, SafeAction::Hold);
+        w.period(false);
+        w.bench_lost();
+        assert_eq!(w.trips(), 1);
+        assert_eq!(w.target(None, Steps(42)), Steps(42));
     }
 
     #[test]

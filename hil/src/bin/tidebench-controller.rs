@@ -15,6 +15,14 @@
 //! which restarts the sequence bookkeeping and the law bumplessly. A controller that joins a
 //! stream mid-run (it was restarted itself) starts its law from the sample's `applied_steps`.
 //!
+//! `--exit-with-bench` (the bench passes it to the controller it spawns): the controller
+//! watches the bench's liveliness token `<prefix>/alive/bench` ([`hil::BenchWatch`], every
+//! 20 ms). When it goes (the bench was killed, or ended), the controller stops commanding at
+//! once (the sample callback answers nothing more: the plant's watchdog holds or goes to its
+//! safe state), says so on stderr, publishes a last Status and exits 4. With the flag, a bench
+//! not seen within `--startup-timeout-s` is an error too (exit 4). Without it (a controller
+//! started by hand) nothing depends on a bench.
+//!
 //! `--pong` (hidden) turns it into the bare echo of `tidebench latency`: every payload on
 //! `<prefix>/latency/ping` is published back on `<prefix>/latency/pong`, nothing else.
 
@@ -69,6 +77,10 @@ struct Args {
     /// counted as refused and dropped.
     #[arg(long, default_value = "plant")]
     plant_id: String,
+    /// Started by a bench: stop commanding and exit 4 when the bench's liveliness token goes
+    /// (the bench passes it; docs/hil.md).
+    #[arg(long)]
+    exit_with_bench: bool,
     /// Bare echo for `tidebench latency`.
     #[arg(long, hide = true)]
     pong: bool,
@@ -86,9 +98,18 @@ struct Counters {
     last_sample_ns: AtomicU64,
 }
 
+/// How a run of the controller ended.
+enum End {
+    /// The final sample was answered, or the plant did not return.
+    Done,
+    /// `--exit-with-bench`: the bench's token went (or never came).
+    BenchGone,
+}
+
 fn main() -> std::process::ExitCode {
     match run() {
-        Ok(()) => std::process::ExitCode::SUCCESS,
+        Ok(End::Done) => std::process::ExitCode::SUCCESS,
+        Ok(End::BenchGone) => std::process::ExitCode::from(4),
         Err(e) => {
             eprintln!("tidebench-controller: error: {e:#}");
             std::process::ExitCode::from(2)
@@ -96,7 +117,7 @@ fn main() -> std::process::ExitCode {
     }
 }
 
-fn run() -> Result<()> {
+fn run() -> Result<End> {
     let a = Args::parse();
     let keys = Keys::new(&a.prefix);
     let cfg = hil::config::choose(
@@ -105,7 +126,7 @@ fn run() -> Result<()> {
         a.port,
     )?;
     if a.pong {
-        return pong(cfg, &keys);
+        return pong(cfg, &keys).map(|()| End::Done);
     }
     let path = a.scenario.context("a scenario file is required")?;
     let sc = scenario::load(&path).map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -125,6 +146,8 @@ fn run() -> Result<()> {
         .wait()
         .map_err(hil::HilError::zenoh)?;
     let done = Arc::new(AtomicBool::new(false));
+    // Set (under the state's lock) when the bench is gone: the callback commands nothing more.
+    let stopped = Arc::new(AtomicBool::new(false));
     let counters = Arc::new(Counters {
         stale: AtomicU64::new(0),
         duplicates: AtomicU64::new(0),
@@ -140,19 +163,20 @@ fn run() -> Result<()> {
         buf: [u8; Command::LEN],
         last_reset: Option<(u64, u64)>,
     }
-    let state = Mutex::new(State {
+    let state = Arc::new(Mutex::new(State {
         ctrl,
         tracker: SeqTracker::joining(),
         seq: 0,
         buf: [0; Command::LEN],
         last_reset: None,
-    });
+    }));
     let plants = Arc::new(hil::auth::SenderFilter::new(hil::auth::Identity::new(
         hil::auth::Role::Plant,
         &a.plant_id,
     )?));
     let (d2, c2, p2) = (done.clone(), counters.clone(), plants.clone());
-    let _sub = session
+    let (state2, stopped2) = (state.clone(), stopped.clone());
+    let samples_sub = session
         .declare_subscriber(keys.sample.clone())
         .callback(move |smp| {
             if !p2.admit(&smp) {
@@ -161,7 +185,10 @@ fn run() -> Result<()> {
             let Some(s) = SAMPLES_IN.decode(&smp, SensorSample::decode) else {
                 return;
             };
-            let Ok(mut st) = state.lock() else { return };
+            let Ok(mut st) = state2.lock() else { return };
+            if stopped2.load(Ordering::Acquire) {
+                return;
+            }
             let st = &mut *st;
             // A reset sample (re)starts the stream: sequence numbers begin again at it. A
             // repeat of the last reset sample (same seq and send time: a resend or a
@@ -242,6 +269,12 @@ fn run() -> Result<()> {
         })
         .wait()
         .map_err(hil::HilError::zenoh)?;
+    // Declared before this controller's own token: the bench's is already there (history).
+    let mut bench = if a.exit_with_bench {
+        Some(hil::BenchWatch::declare(&session, &keys)?)
+    } else {
+        None
+    };
     let plant_alive = session
         .liveliness()
         .declare_subscriber(keys.alive_plant.clone())
@@ -294,6 +327,35 @@ fn run() -> Result<()> {
             eprintln!("tidebench-controller: final sample answered");
             break;
         }
+        if let Some(w) = bench.as_mut() {
+            let st = w.poll();
+            let never = st == hil::BenchState::NotSeen
+                && started.elapsed().as_secs_f64() > a.startup_timeout_s;
+            if st == hil::BenchState::Gone || never {
+                // Under the lock: a callback running now finishes its answer, none starts after.
+                {
+                    let _held = state.lock();
+                    stopped.store(true, Ordering::Release);
+                }
+                if done.load(Ordering::Acquire) {
+                    eprintln!("tidebench-controller: final sample answered");
+                    break;
+                }
+                eprintln!(
+                    "tidebench-controller: the bench's liveliness token `{}` {}: no further commands, stopping",
+                    w.key(),
+                    if never {
+                        format!("did not appear within {} s", a.startup_timeout_s)
+                    } else {
+                        "is gone".to_string()
+                    }
+                );
+                drop(samples_sub);
+                send_status(true);
+                let _ = session.close().wait();
+                return Ok(End::BenchGone);
+            }
+        }
         while let Ok(Some(s)) = plant_alive.try_recv() {
             match s.kind() {
                 SampleKind::Put => {
@@ -319,7 +381,7 @@ fn run() -> Result<()> {
             if t.elapsed().as_secs_f64() > a.plant_lost_timeout_s {
                 eprintln!("tidebench-controller: the plant did not return, stopping");
                 send_status(true);
-                return Ok(());
+                return Ok(End::Done);
             }
         }
         let last = counters.last_sample_ns.load(Ordering::Relaxed);
@@ -359,7 +421,7 @@ fn run() -> Result<()> {
         counters.duplicates.load(Ordering::Relaxed)
     );
     let _ = session.close().wait();
-    Ok(())
+    Ok(End::Done)
 }
 
 /// The bare echo: ping payloads straight back, from the receive callback (as z_pong does).

@@ -22,6 +22,17 @@
 //! machine is documented in `hil::watchdog`. `--recording FILE` writes the plant's own recording
 //! with a `watchdog` column (`live`, `held`, `tripped`) per period, flushed once a second of run
 //! time and closed with the end marker (bench_rig::recording).
+//!
+//! `--exit-with-bench` (the bench passes it to the plant it spawns): the plant watches the
+//! bench's liveliness token `<prefix>/alive/bench` ([`hil::BenchWatch`]), every period in real
+//! time and at least every 100 ms while it waits for a command in lockstep. When the token goes
+//! (the bench was killed, or ended without the plant), the plant applies its safe state for one
+//! last period (the watchdog's `--safe-state`: `hold` keeps the last command, `move` commands
+//! `--safe-travel-mm`; cause `BenchLost`, which no command ends), says so on stderr
+//! (`tidebench-plant: the bench's liveliness token ... is gone: safe state ...`) and on
+//! `<prefix>/status` (`watchdog_tripped`, `safe_state`), ends the run as `link_failed`, closes its
+//! recording and exits 4. Without the flag (a plant started by hand) nothing depends on the
+//! bench after start-up.
 
 use anyhow::{Context, Result};
 use bench_rig::recording::{FlagColumn, Recorder, RecorderOptions};
@@ -110,6 +121,10 @@ struct Args {
     /// Do not wait for a bench (run standalone; records go nowhere).
     #[arg(long)]
     no_bench: bool,
+    /// Started by a bench: when the bench's liveliness token goes, apply the safe state, say so,
+    /// and exit 4 (the bench passes it; docs/watchdog.md).
+    #[arg(long, conflicts_with = "no_bench")]
+    exit_with_bench: bool,
     /// Real time: control periods in a row without a valid command before the safe state.
     #[arg(long, default_value_t = 10)]
     watchdog_periods: u32,
@@ -197,7 +212,14 @@ struct ZenohController<'s> {
     status_sub: Subscriber<zenoh::handlers::FifoChannelHandler<Sample>>,
     /// Real time only: the command watchdog and what it needs.
     watch: Watch<'s>,
+    /// `--exit-with-bench`: the bench's liveliness.
+    bench: Option<hil::BenchWatch>,
+    /// The bench's token went and the safe state was applied: the run ends.
+    bench_lost: bool,
 }
+
+/// While waiting for a command in lockstep, the bench's liveliness is looked at this often.
+const BENCH_POLL: Duration = Duration::from_millis(100);
 
 /// The watchdog's side of the link: the state machine, the controller's liveliness, the status
 /// publisher and the flag each recorded row carries.
@@ -270,12 +292,52 @@ impl ZenohController<'_> {
         }
     }
 
-    /// Publishes the plant's Status when the watchdog state changed, and every `status_every`
-    /// periods.
-    fn publish_status(&mut self, seq: u64) {
+    /// `--exit-with-bench`: None while the bench is there (or not watched). When its token has
+    /// just gone: the safe command for this period (the watchdog tripped with cause
+    /// `BenchLost`, said on stderr and at once on the status channel); on every later call: the
+    /// error that ends the run.
+    fn bench_check(&mut self, seq: u64) -> Option<Result<CommandFrame, LinkError>> {
+        let key = self.bench.as_ref()?.key().to_string();
+        if self.bench_lost {
+            return Some(Err(LinkError::Closed(format!(
+                "the bench is gone (its liveliness token `{key}`); the plant stopped in its safe state"
+            ))));
+        }
+        if !self.bench.as_mut()?.gone() {
+            return None;
+        }
+        self.bench_lost = true;
+        self.watch.dog.bench_lost();
+        self.watch.flag.set(self.watch.dog.code());
+        let u = self.watch.dog.target(None, Steps(self.applied));
+        self.applied = u.0;
+        let what = match self.watch.dog.config().action {
+            SafeAction::Hold => format!("hold at {} steps", u.0),
+            SafeAction::MoveTo(s) => format!("move to {} steps", s.0),
+        };
+        eprintln!(
+            "tidebench-plant: the bench's liveliness token `{key}` is gone: safe state ({what}) at seq {seq}, stopping"
+        );
+        self.publish_status(seq, true);
+        Some(Ok(CommandFrame {
+            seq_echo: seq,
+            output: ControlOutput {
+                u,
+                u_unlimited: u.0 as f64,
+                saturated: false,
+                sample_valid: false,
+                f_hat_cm_per_s: 0.0,
+                dy_hat_cm_per_s: 0.0,
+            },
+        }))
+    }
+
+    /// Publishes the plant's Status when the watchdog state changed, every `status_every`
+    /// periods, and when `force`d.
+    fn publish_status(&mut self, seq: u64, force: bool) {
         let w = &mut self.watch;
         let now = (w.dog.code(), w.dog.peer_present());
-        if w.published == Some(now) && !seq.is_multiple_of(w.status_every) {
+        if !force && w.published == Some(now) && !seq.is_multiple_of(w.status_every) {
             return;
         }
         if w.published.is_some_and(|p| p != now) {
@@ -341,6 +403,9 @@ impl ControllerLink for ZenohController<'_> {
         if let Some(u0) = frame.reset {
             self.applied = u0.0;
         }
+        if let Some(r) = self.bench_check(frame.seq) {
+            return r;
+        }
         let pick = |i: Option<usize>| i.map(|i| frame.sensors[i]).unwrap_or(0.0);
         let sent_ns = self.clock.now_ns();
         let s = SensorSample {
@@ -375,7 +440,13 @@ impl ControllerLink for ZenohController<'_> {
                     };
                 let mut resend = Instant::now() + Duration::from_millis(200);
                 loop {
-                    let until = if first { resend.min(limit) } else { limit };
+                    if let Some(r) = self.bench_check(frame.seq) {
+                        return r;
+                    }
+                    let mut until = if first { resend.min(limit) } else { limit };
+                    if self.bench.is_some() {
+                        until = until.min(Instant::now() + BENCH_POLL);
+                    }
                     match self.commands.recv_deadline(until) {
                         Ok(Some(smp)) => {
                             if let Some(c) = self.take(&smp, frame.seq, sent_ns) {
@@ -383,8 +454,10 @@ impl ControllerLink for ZenohController<'_> {
                             }
                         }
                         Ok(None) if Instant::now() < limit => {
-                            self.publish()?;
-                            resend = Instant::now() + Duration::from_millis(200);
+                            if first && Instant::now() >= resend {
+                                self.publish()?;
+                                resend = Instant::now() + Duration::from_millis(200);
+                            }
                         }
                         Ok(None) => {
                             return Err(LinkError::Timeout {
@@ -417,7 +490,7 @@ impl ControllerLink for ZenohController<'_> {
                     .period(started.saturating_sub(due), got.is_some());
                 self.watch.dog.period(got.is_some());
                 self.watch.flag.set(self.watch.dog.code());
-                self.publish_status(frame.seq);
+                self.publish_status(frame.seq, false);
                 match got {
                     Some(c) => c,
                     None => {
@@ -580,6 +653,18 @@ fn run() -> Result<ExitCode> {
         .declare_publisher(keys.status.clone())
         .wait()
         .map_err(hil::HilError::zenoh)?;
+    // Declared before the bench is waited for: its history then has the bench's token.
+    let bench = if a.exit_with_bench {
+        Some(hil::BenchWatch::declare(&session, &keys)?)
+    } else {
+        None
+    };
+    // Without the flag, a bench (if waited for) is watched only for the end of the run.
+    let end_watch = if !a.exit_with_bench && !a.no_bench {
+        Some(hil::BenchWatch::declare(&session, &keys)?)
+    } else {
+        None
+    };
     let controller_alive = session
         .liveliness()
         .declare_subscriber(keys.alive_controller.clone())
@@ -654,6 +739,8 @@ fn run() -> Result<ExitCode> {
             published: None,
             flag: flag.clone(),
         },
+        bench,
+        bench_lost: false,
     };
     let (ns, nt) = (plant.sensors().len(), plant.truth_channels().len());
     let mut sink = RecordSink {
@@ -783,19 +870,17 @@ fn run() -> Result<ExitCode> {
         "tidebench-plant: {} periods in {loop_wall_s:.3} s, outcome {outcome:?}",
         periods
     );
-    if !a.no_bench {
-        // Stay up until the bench has taken the end record (its token goes), at most 10 s.
-        let gone = session
-            .liveliness()
-            .declare_subscriber(keys.alive_bench.clone())
-            .history(true)
-            .wait()
-            .map_err(hil::HilError::zenoh)?;
+    if link.bench_lost {
+        let _ = session.close().wait();
+        return Ok(ExitCode::from(4));
+    }
+    // Stay up until the bench has taken the end record (its token goes), at most 10 s. The
+    // watch was declared before the run: a bench that drops its token the moment the end
+    // record arrives is not missed.
+    if let Some(mut w) = link.bench.take().or(end_watch) {
         let deadline = Instant::now() + Duration::from_secs(10);
-        while let Ok(Some(s)) = gone.recv_deadline(deadline) {
-            if s.kind() == zenoh::sample::SampleKind::Delete {
-                break;
-            }
+        while !w.gone() && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(10));
         }
     }
     let _ = session.close().wait();
