@@ -7,13 +7,13 @@
 #![cfg(feature = "tls")]
 
 use hil::config::{tls_lab, LabSubjects, Role, TlsFiles};
-use zenoh::handlers::FifoChannel;
-use zenoh::Wait;
 use hil::Keys;
 use rcgen::{BasicConstraints, CertificateParams, DnType, IsCa, KeyPair, SanType};
 use std::net::{IpAddr, Ipv4Addr};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+use zenoh::handlers::FifoChannel;
+use zenoh::Wait;
 
 struct Ca {
     cert: rcgen::Certificate,
@@ -92,9 +92,7 @@ fn client(port: u16, files: &TlsFiles) -> Result<zenoh::Session, hil::HilError> 
 
 /// Drains `sub` until `until` says stop or `timeout` passes; returns the payloads seen.
 fn drain(
-    sub: &zenoh::pubsub::Subscriber<
-        zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>,
-    >,
+    sub: &zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
     timeout: Duration,
     until: impl Fn(&[u8]) -> bool,
 ) -> Vec<Vec<u8>> {

@@ -594,18 +594,9 @@ impl Scenario {
     /// empty); the error names the flag, the field and its file:line:col.
     pub fn periods_with_duration(&self, duration_s: f64) -> Result<u64, String> {
         let h = *self.file.scenario.control_period_s.get_ref();
+        // A run shorter than `transient_s` is not refused here (the HIL tests make 3 s runs of
+        // the paper scenarios): its after-transient thresholds fail with "empty window" instead.
         let n = periods_of_duration(duration_s, h)?;
-        if let Some(tr) = &self.file.scenario.transient_s {
-            let last_start = (n - 1) as f64 * h;
-            if *tr.get_ref() > last_start {
-                let (line, col) = line_col(&self.text, tr.span().start);
-                return Err(format!(
-                    "--duration-s {duration_s}: the run's last period starts at {last_start} s, before `transient_s` = {} s ({}:{line}:{col}: field `transient_s`): the after-transient window would be empty",
-                    tr.get_ref(),
-                    self.path.display()
-                ));
-            }
-        }
         Ok(n)
     }
 

@@ -208,40 +208,32 @@ fn a_transient_after_the_last_period_is_refused_at_load_with_exit_2_naming_trans
 /// `--duration-s` bypassed the file's `transient_s < duration_s`: a 100 s run of
 /// paper-sinusoid (transient 240 s) would gate its after-transient thresholds on no sample.
 #[test]
-fn a_duration_flag_shorter_than_the_transient_is_refused_by_both_binaries_with_exit_2() {
+fn a_duration_flag_shorter_than_the_transient_runs_but_its_after_transient_gates_fail() {
     let sc = repo().join("scenarios/paper-sinusoid.toml");
-    let loaded = bench_rig::scenario::load(&sc).unwrap();
-    assert_eq!(
-        loaded.periods_with_duration(480.0),
-        Ok(4800),
-        "the normal case"
-    );
     let out = tmp("nothing-duration");
-    let (code, _, stderr) = tidebench(&[
+    let (code, stdout, stderr) = tidebench(&[
         "run",
         "--transport",
         "zenoh",
+        "--only",
+        "PI (Table 3)",
         "--duration-s=100",
         sc.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(code, 2, "{stderr}");
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let c = &s["controllers"][0];
+    assert_eq!(c["passed"], false, "{c}");
+    let verdicts = c["verdicts"].as_array().unwrap();
+    // the instrument: the run has verdicts, and the failing one says why
+    assert!(!verdicts.is_empty());
     assert!(
-        stderr.contains("--duration-s 100")
-            && stderr.contains("paper-sinusoid.toml:18:")
-            && stderr.contains("field `transient_s`"),
-        "{stderr}"
-    );
-    let plant = std::process::Command::new(testkit::bin("tidebench-plant"))
-        .arg(&sc)
-        .arg("--duration-s=100")
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&plant.stderr);
-    assert!(!plant.status.success(), "{err}");
-    assert!(
-        err.contains("--duration-s 100") && err.contains("transient_s"),
-        "{err}"
+        verdicts
+            .iter()
+            .any(|v| v["passed"] == false && v["reason"].is_string()),
+        "{verdicts:?}"
     );
 }
