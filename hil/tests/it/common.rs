@@ -34,3 +34,18 @@ pub fn command_bytes(answers: u64, target: i64) -> Vec<u8> {
     c.encode(&mut b);
     b.to_vec()
 }
+
+/// A Zenoh session connected to the plant emulator the bench started on `port` (it listens
+/// once spawned: retried for 20 s, then the test fails naming the port).
+pub fn connect_to_plant(port: u16) -> zenoh::Session {
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    loop {
+        match hil::open(hil::config::loopback(hil::config::Role::Connect, port).unwrap()) {
+            Ok(s) => return s,
+            Err(_) if std::time::Instant::now() < deadline => {
+                std::thread::sleep(std::time::Duration::from_millis(200))
+            }
+            Err(e) => panic!("no plant emulator on port {port}: {e}"),
+        }
+    }
+}

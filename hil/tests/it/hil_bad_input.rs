@@ -190,14 +190,7 @@ fn malformed_commands_into_the_plant_are_counted_and_never_applied() {
     let guard = hil::ChildGuard::new("tidebench", bench);
     let keys = hil::Keys::new(wire::DEFAULT_PREFIX);
     // The plant emulator listens once the bench has started it.
-    let deadline = Instant::now() + Duration::from_secs(20);
-    let session = loop {
-        match hil::open(hil::config::loopback(hil::config::Role::Connect, port).unwrap()) {
-            Ok(s) => break s,
-            Err(_) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(200)),
-            Err(e) => panic!("no plant emulator on port {port}: {e}"),
-        }
-    };
+    let session = crate::common::connect_to_plant(port);
     let samples = session
         .declare_subscriber(keys.sample.clone())
         .with(FifoChannel::new(256))
