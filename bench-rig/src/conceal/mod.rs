@@ -25,6 +25,7 @@
 //! controller).
 
 pub mod cases;
+pub mod detect;
 pub mod drivetrain;
 pub mod footprint;
 pub mod hydraulics;
@@ -32,8 +33,10 @@ pub mod model;
 pub mod noise;
 pub mod own;
 pub mod recording;
+pub mod score;
 pub mod seiche;
 pub mod sensors;
+pub mod sizes;
 pub mod suite;
 
 pub use recording::Recording;

@@ -1,6 +1,9 @@
 //! The recording both concealed suites write: one row per control period (command, inlet
 //! probe, weir potentiometer, sea probe) and its CSV form, the columns `tidebench diagnose` maps.
 
+/// The column mapping of this CSV for `tidebench diagnose --columns` (every port mapped).
+pub const COLUMNS: &str = "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],weir_pot=weir_pot_mm[mm],probe_sea=probe_sea_cm[cm]";
+
 /// A recording: one row per control period, at the nominal sample times.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Recording {

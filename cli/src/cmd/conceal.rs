@@ -49,7 +49,7 @@ pub struct ConcealArgs {
 }
 
 /// The column mapping a `tidebench run` / `conceal` flume recording needs.
-pub const FLUME_COLUMNS: &str = "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],weir_pot=weir_pot_mm[mm],probe_sea=probe_sea_cm[cm]";
+pub use bench_rig::conceal::recording::COLUMNS as FLUME_COLUMNS;
 
 fn list_suites(duration_s: f64) {
     println!("suite own (bench_rig::conceal::own; --index picks among equal names):");

@@ -7,6 +7,8 @@
 
 use bench_rig::conceal::cases::{Case, Hidden, Ramp, Role};
 use bench_rig::conceal::footprint::{footprint_table, CHANNELS};
+use bench_rig::conceal::recording::COLUMNS;
+use bench_rig::conceal::score::{expected, family_of, is_right, outcome};
 use bench_rig::conceal::{generate, generate_traced, suite, Bench, Recording};
 use diagnosis::{diagnose, Report, Request};
 
@@ -272,77 +274,12 @@ fn the_command_line_writes_an_independent_case_and_lists_both_suites() {
 
 // ---- acceptance --------------------------------------------------------------------------
 
-/// What the diagnosis answered, in ONE place (the other engineer's new verdicts replace it):
-/// with today's API, "nothing" when the ladder is empty, else the first rung's `added`.
-/// What a report says: the first rung's effect (the family that is scored), or "nothing";
-/// "unexplained" when the verdict is that a mismatch above the noise remains with nothing
-/// named, and the first rung followed by " (unexplained)" when it remains after a rung.
-fn outcome(report: &Report) -> String {
-    let first = report.ladder.first().map(|r| r.added.clone());
-    match (report.verdict.kind(), first) {
-        ("unexplained", None) => "unexplained".to_string(),
-        ("unexplained", Some(f)) => format!("{f} (unexplained)"),
-        (_, Some(f)) => f,
-        (_, None) => "nothing".to_string(),
-    }
-}
-
-/// The right answer for a case: the library's family name (as in
-/// diagnosis/tests/concealed_suite.rs's `expected`; a prefix of the rung's `added`), or
-/// "nothing" (no mismatch beyond the drift) or "unexplained" (a mismatch the library does
-/// not explain: the nuisances).
-fn expected(c: &Case) -> &'static str {
-    match c.name.as_str() {
-        "backlash" => "backlash",
-        "transport-delay" => "transport delay",
-        "dead-band" => "dead zone",
-        "missed-steps" => "missed steps above a rate",
-        "inlet-probe-offset" => "sensor offset at inlet",
-        "inlet-probe-lag" => "sensor lag at inlet",
-        "inlet-probe-saturation" => "sensor saturation",
-        "weir-pot-offset" => "sensor offset at weir",
-        "sea-spill" => "overflow at sea",
-        "lagoon-leakage" => "leakage at lagoon",
-        "pump-curve" => "pump curve",
-        "head-dependent-cq" => "head-dependent discharge coefficient",
-        "inlet-inertia" => "inlet water inertia",
-        "sea-seiche" => "basin seiche mode at sea",
-        "lagoon-spill" => "overflow at lagoon",
-        "sea-leak" => "pump curve",
-        "inlet-seiche" => "basin seiche mode at lagoon",
-        "sea-probe-offset" => "sensor offset at sea",
-        "sea-probe-lag" => "sensor lag at sea",
-        _ => match c.role {
-            Role::Null => "nothing",
-            _ => "unexplained",
-        },
-    }
-}
-
-fn is_right(c: &Case, got: &str) -> bool {
-    let want = expected(c);
-    match want {
-        "nothing" => got == want,
-        "unexplained" => got == want || got.ends_with("(unexplained)"),
-        family => got.starts_with(family),
-    }
-}
-
-/// The family an outcome names (the expected names, else the outcome up to " at ").
-fn family_of(got: &str, families: &[&str]) -> String {
-    families
-        .iter()
-        .find(|f| got.starts_with(**f))
-        .map(|f| f.to_string())
-        .unwrap_or_else(|| got.split(" at ").next().unwrap_or(got).to_string())
-}
-
 fn diagnose_case(b: &Bench, c: &Case, dir: &std::path::Path) -> Report {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let rec: Recording = generate(b, c).unwrap();
     let p = dir.join(format!("{}.csv", c.name));
     std::fs::write(&p, rec.to_csv()).unwrap();
-    let req = Request::new(root.join("models/padova-flume.toml"), p.clone(), "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],weir_pot=weir_pot_mm[mm],probe_sea=probe_sea_cm[cm]");
+    let req = Request::new(root.join("models/padova-flume.toml"), p.clone(), COLUMNS);
     let r = diagnose(&req).unwrap();
     let _ = std::fs::remove_file(&p);
     r
