@@ -57,7 +57,17 @@ fn column(
     Some(rt.iter().zip(r).map(|(a, b)| (a - b) / h).collect())
 }
 
-/// The current model's Jacobian over its free parameters `params` (base ++ effects) at `theta`.
+/// Whether `v` sits on one of `q`'s bounds (within 1e-6 of its box).
+fn on_bound(v: f64, q: &Param) -> bool {
+    let tol = 1e-6 * (q.hi - q.lo).abs();
+    v <= q.lo + tol || v >= q.hi - tol
+}
+
+/// The current model's Jacobian over its free parameters `params` (base ++ effects) at `theta`,
+/// without the columns of the parameters that sit on a bound: those are held, as in an
+/// active-set step. With them in, the linear step would move a recalibrated field past its
+/// bound and credit that gain to every candidate alike, so the one effect that may go there
+/// (a sensor offset beyond the model file's bound) would screen no better than nothing.
 pub fn current_jacobian(
     p: &Problem,
     effects: &[Effect],
@@ -66,7 +76,9 @@ pub fn current_jacobian(
     threads: usize,
 ) -> Option<DMatrix<f64>> {
     let r = train(p, effects, theta)?;
-    let free: Vec<usize> = (0..params.len()).filter(|&i| params[i].free).collect();
+    let free: Vec<usize> = (0..params.len())
+        .filter(|&i| params[i].free && !on_bound(theta[i], &params[i]))
+        .collect();
     let cols = par_map(&free, threads, |&i| {
         column(p, effects, theta, &r, &params[i], i)
     });

@@ -81,7 +81,7 @@ pub fn detectability(
     threads: usize,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<Detectability, String> {
-    let sizes = ladder(&c.hidden).ok_or_else(|| format!("{}: not a main effect", c.name))?;
+    let sizes = ladder(&c.hidden).ok_or_else(|| format!("{}: has no ladder of sizes", c.name))?;
     let mut out = Detectability {
         case: c.clone(),
         sizes: Vec::new(),

@@ -14,8 +14,9 @@
 
 use super::cases::Hidden;
 
-/// The ladder of sizes for a main effect, small to large (None for the others: nulls,
-/// nuisances, other places).
+/// The ladder of sizes for a main effect or the compliant-coupling nuisance (its damping
+/// halved at each step: a lighter damping rings longer), small to large; None for the nulls
+/// and the Saint-Venant plant, which have no size. Other places share their effect's ladder.
 pub fn ladder(h: &Hidden) -> Option<Vec<Hidden>> {
     use Hidden as H;
     let v: Vec<Hidden> = match *h {
@@ -77,7 +78,10 @@ pub fn ladder(h: &Hidden) -> Option<Vec<Hidden>> {
                 probe_x_m,
             })
             .to_vec(),
-        H::None | H::SaintVenant | H::CompliantCoupling { .. } => return None,
+        H::CompliantCoupling { period_s, .. } => [0.2, 0.1, 0.05, 0.025, 0.0125]
+            .map(|zeta| H::CompliantCoupling { period_s, zeta })
+            .to_vec(),
+        H::None | H::SaintVenant => return None,
     };
     Some(v)
 }

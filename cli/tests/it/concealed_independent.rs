@@ -420,3 +420,34 @@ fn the_diagnosis_names_12_of_14_hidden_effects_nothing_on_the_nulls_and_the_nuis
     assert_eq!(nulls, 3, "something was named on a null case");
     assert_eq!(nuisances, 2, "a nuisance was not reported as unexplained");
 }
+
+/// Regression (the screen credited a recalibrated field's move past its bound to every
+/// candidate alike): an inlet-probe offset of 0.1 cm, five times the model file's +-0.02 cm
+/// calibration bound, left both probe offsets on their bounds and the verdict "unexplained",
+/// with the offset candidates screened no better than nothing. It must be named as a sensor
+/// offset. At the inlet or at the sea probe: in closed loop, with the discharge coefficient
+/// recalibrated, the absolute level is not observed, so the two probes' offsets are aliases
+/// (docs/diagnosis.md); the instrument check is that the recording is unexplained without it.
+#[test]
+fn a_probe_offset_five_times_its_calibration_bound_is_named_an_offset_not_left_unexplained() {
+    let b = bench();
+    let dir = std::env::temp_dir().join(format!("conceal-offset-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut c = case("inlet-probe-offset", 1440.0);
+    c.hidden = Hidden::ProbeOffset {
+        at: bench_rig::conceal::cases::ProbeAt::Inlet,
+        offset_cm: 0.1,
+    };
+    c.seed = bench_rig::conceal::detect::seeds(&c)[0];
+    let r = diagnose_case(&b, &c, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    let got = outcome(&r);
+    let inlet = r
+        .channel_fit_baseline
+        .iter()
+        .find(|ch| ch.channel == "probe_inlet")
+        .unwrap();
+    assert!(inlet.above_noise, "the instrument: {inlet:?}");
+    assert!(got.starts_with("sensor offset at "), "{got}");
+    assert_eq!(r.verdict.kind(), "named", "{:?}", r.verdict);
+}
