@@ -11,7 +11,8 @@
 //! - [`design`]: the i-PI tuning rule and the design check.
 //! - [`summary`]: a whole scenario, its verdicts and summary.json.
 //! - [`sweep`]: plant variations and seeds in parallel, partitions and their merge, quantile gates.
-//! - [`replay`]: re-run a controller on a recorded sensor stream, report the first divergence.
+//! - [`replay`]: re-run a controller on a recorded sensor stream, report the first divergence
+//!   (a damaged recording refused, a cut one "truncated"; a killed run's from `--scenario`).
 //! - [`report`]: report.html, its figures and the MCAP recordings.
 //! - [`alpha_bound`]: the alpha stability bound against the plain i-PI on the flume (issue 7).
 //! - [`conceal`]: the independent concealed-effect suite for the flume diagnosis (own

@@ -99,7 +99,9 @@ pub fn write(
 }
 
 /// Writes `recording-<controller>.mcap` beside each CSV recording: one channel per signal with
-/// its unit, the scenario and model files as attachments, the verdicts and outcome as metadata.
+/// its unit, the scenario and model files as attachments, the verdicts and outcome as metadata
+/// (with the scenario file's path and the model's digest, from which a replay rebuilds the run
+/// when its summary.json is gone).
 pub fn write_mcaps(
     sc: &Scenario,
     summary: &Summary,
@@ -125,6 +127,9 @@ pub fn write_mcaps(
         }
         let mut run = BTreeMap::new();
         run.insert("scenario".to_string(), summary.scenario.clone());
+        // What `tidebench replay` needs when the summary is gone (crate::replay::source).
+        run.insert("scenario_file".to_string(), summary.scenario_file.clone());
+        run.insert("model_digest".to_string(), summary.model_digest.clone());
         run.insert("controller".to_string(), c.run.name.clone());
         run.insert("outcome".to_string(), format!("{:?}", c.run.outcome));
         run.insert(

@@ -3,7 +3,7 @@
 //! | status | meaning |
 //! |---|---|
 //! | 0 | done: every threshold held, a replay reproduced, a diagnosis found the model consistent |
-//! | 1 | done, with a finding: a threshold broken, a replay diverged, missing physics named |
+//! | 1 | done, with a finding: a threshold broken, a replay diverged or its recording was cut short, missing physics named |
 //! | 2 | bad input: a scenario, model, recording or argument (the message names file and field) |
 //! | 3 | the run could not be made or written (a process, the network, the disk) |
 //! | 4 | a diagnosis found a mismatch above the noise that its library does not explain |
@@ -16,7 +16,8 @@ use std::process::ExitCode;
 pub enum Status {
     /// Exit 0.
     Done,
-    /// Exit 1: a threshold broken, a replay diverged, missing physics named.
+    /// Exit 1: a threshold broken, a replay diverged or its recording was cut short (truncated),
+    /// missing physics named.
     Finding,
     /// Exit 4: a mismatch the diagnosis's library does not explain.
     Unexplained,

@@ -52,7 +52,8 @@ enum Cmd {
     /// Merge the parts of a partitioned sweep into the summary one machine would write.
     SweepMerge(cmd::sweep_merge::SweepMergeArgs),
     /// Re-run the controller of a recording on its recorded sensor stream and compare the
-    /// commands; exit 1 at a divergence (naming its time), 0 when they all match.
+    /// commands; exit 1 at a divergence (naming its time) or when the recording was cut short
+    /// (truncated), 0 when all of a complete recording's match, 2 when it is damaged.
     Replay(cmd::replay::ReplayArgs),
 }
 

@@ -168,6 +168,58 @@ pub fn write_mcap(
     Ok(stats)
 }
 
+/// What an MCAP file carries besides its messages: its attachments (name, bytes) and its
+/// metadata records (name, key-value map), in file order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct McapProvenance {
+    /// (name, bytes) of every attachment, e.g. `scenario.toml` and `model.toml`.
+    pub attachments: Vec<(String, Vec<u8>)>,
+    /// (name, records) of every metadata record, e.g. `run` and `verdicts`.
+    pub metadata: Vec<(String, BTreeMap<String, String>)>,
+}
+
+impl McapProvenance {
+    /// The attachment called `name`, if any.
+    pub fn attachment(&self, name: &str) -> Option<&[u8]> {
+        self.attachments
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, d)| d.as_slice())
+    }
+
+    /// The value of `key` in the metadata record called `record`, if any.
+    pub fn meta(&self, record: &str, key: &str) -> Option<&str> {
+        self.metadata
+            .iter()
+            .find(|(n, _)| n == record)
+            .and_then(|(_, m)| m.get(key))
+            .map(String::as_str)
+    }
+}
+
+/// Reads the attachments and metadata of the MCAP file at `path` (through its summary
+/// section's indexes: a file that was cut short, without a summary, is an error).
+pub fn read_provenance(path: &Path) -> Result<McapProvenance, McapError> {
+    let err = |message: String| McapError {
+        path: path.display().to_string(),
+        message,
+    };
+    let bytes = std::fs::read(path).map_err(|e| err(e.to_string()))?;
+    let summary = mcap::Summary::read(&bytes)
+        .map_err(|e| err(e.to_string()))?
+        .ok_or_else(|| err("no summary section (a file cut short?)".into()))?;
+    let mut out = McapProvenance::default();
+    for i in &summary.attachment_indexes {
+        let a = mcap::read::attachment(&bytes, i).map_err(|e| err(e.to_string()))?;
+        out.attachments.push((a.name, a.data.into_owned()));
+    }
+    for i in &summary.metadata_indexes {
+        let m = mcap::read::metadata(&bytes, i).map_err(|e| err(e.to_string()))?;
+        out.metadata.push((m.name, m.metadata));
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -232,5 +284,9 @@ mod tests {
         let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
         assert_eq!(summary.attachment_indexes.len(), 1);
         assert_eq!(summary.metadata_indexes.len(), 1);
+        let p = read_provenance(&path).unwrap();
+        assert_eq!(p.attachment("scenario.toml"), Some(&b"[scenario]"[..]));
+        assert_eq!(p.meta("verdicts", "itse_cm2_s2"), Some("pass"));
+        assert_eq!(p.attachment("model.toml"), None);
     }
 }

@@ -110,6 +110,8 @@ pub fn check_bytes(bytes: &[u8], origin: &str) -> Result<Ending, ReadbackError> 
         line,
         detail,
     };
+    // A UTF-8 byte-order mark before the header is not part of it.
+    let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
     // Only complete lines (ending in '\n') count; what follows the last newline is partial.
     let (complete, partial) = match bytes.iter().rposition(|&b| b == b'\n') {
         Some(i) => (&bytes[..=i], &bytes[i + 1..]),
@@ -130,6 +132,13 @@ pub fn check_bytes(bytes: &[u8], origin: &str) -> Result<Ending, ReadbackError> 
     for (i, line) in lines.enumerate() {
         let n = i + 2;
         if let Some(rest) = line.strip_prefix(END_MARKER) {
+            let after = text.lines().count() - n + usize::from(!partial.is_empty());
+            if after > 0 {
+                return Err(bad(
+                    n,
+                    format!("an end marker in the middle: {after} lines follow it (a recording ends at its marker)"),
+                ));
+            }
             let field = |k: &str| {
                 rest.split_whitespace()
                     .find_map(|kv| kv.strip_prefix(k).and_then(|v| v.strip_prefix('=')))
@@ -151,9 +160,6 @@ pub fn check_bytes(bytes: &[u8], origin: &str) -> Result<Ending, ReadbackError> 
                     n,
                     format!("end marker digest {said_digest}, the rows give {digest:016x}"),
                 ));
-            }
-            if n < text.lines().count() || !partial.is_empty() {
-                return Err(bad(n, "lines after the end marker".into()));
             }
             return Ok(Ending::Complete {
                 rows,
@@ -237,6 +243,23 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "truncated after row 2 at t=0.1 s (no end marker; a partial row after it is ignored)"
+        );
+    }
+
+    #[test]
+    fn an_end_marker_in_the_middle_is_an_error_naming_its_line_and_a_bom_is_skipped() {
+        let rows = "0,0\n0.1,1\n";
+        let marker = format!("# end rows=2 last_t_s=0.1 digest={}\n", fnv(rows));
+        let good = format!("\u{feff}t_s,seq\n{rows}{marker}");
+        assert!(matches!(
+            check_bytes(good.as_bytes(), "r").unwrap(),
+            Ending::Complete { rows: 2, .. }
+        ));
+        let moved = format!("t_s,seq\n0,0\n{marker}0.1,1\n");
+        let e = check_bytes(moved.as_bytes(), "rec.csv").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "rec.csv:3: an end marker in the middle: 1 lines follow it (a recording ends at its marker)"
         );
     }
 

@@ -327,8 +327,9 @@ fn hostile_recording_csvs_get_an_error_never_a_panic_or_a_huge_allocation() {
     let units: &[(&str, f64)] = &[("V", 1.0), ("cm", 1.0), ("steps", 1.0)];
     hammer("recording-csv", seeds, |input| {
         let text = String::from_utf8_lossy(input);
-        // The report/replay reader.
+        // The report reader, and the replay's strict reader (with the end-marker check).
         let ok = reports::columns::Columns::parse(&text, "fuzzed.csv").is_ok();
+        let _ = bench_rig::replay::rows::read(input, "fuzzed.csv");
         // The diagnosis reader, with a time column and without.
         for spec in [
             "t=t_s[s],u=u_steps[steps],y=y_cm[cm]",
