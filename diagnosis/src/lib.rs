@@ -37,7 +37,7 @@ pub use report::{write_outputs, Report};
 pub use verdict::Verdict;
 
 use model::{Experiment, Rig};
-use recording::{parse_mapping, read_csv, TIME_UNITS};
+use recording::{parse_mapping, read_csv, ReadOptions, RowCounts, TIME_UNITS};
 
 /// What to diagnose.
 #[derive(Clone, Debug)]
@@ -60,6 +60,9 @@ pub struct Request {
     pub test_columns: Option<String>,
     /// Recording holding the test experiment, when it is not `recording`.
     pub test_recording: Option<PathBuf>,
+    /// Count ragged rows, non-numeric cells and absurd readings as gaps instead of refusing
+    /// the recording ([`recording`]; `tidebench diagnose --gaps-allowed`).
+    pub gaps_allowed: bool,
 }
 
 impl Request {
@@ -74,6 +77,7 @@ impl Request {
             sample_time_s: None,
             test_columns: None,
             test_recording: None,
+            gaps_allowed: false,
         }
     }
 }
@@ -103,6 +107,15 @@ fn experiments(
     ports: &[(&str, &[(&str, f64)])],
     required: usize,
 ) -> Result<Vec<Experiment>, DiagnoseError> {
+    Ok(experiments_counted(req, ports, required)?.0)
+}
+
+/// [`experiments`], with what the rows of each mapping were.
+fn experiments_counted(
+    req: &Request,
+    ports: &[(&str, &[(&str, f64)])],
+    required: usize,
+) -> Result<(Vec<Experiment>, Vec<RowCounts>), DiagnoseError> {
     let path = req.recording.display().to_string();
     let text = read(&req.recording)?;
     let mut specs = vec![(req.columns.clone(), true)];
@@ -110,6 +123,10 @@ fn experiments(
         specs.push((h.clone(), false));
     }
     let mut out = Vec::new();
+    let mut counts = Vec::new();
+    let opts = ReadOptions {
+        gaps_allowed: req.gaps_allowed,
+    };
     for (i, (spec, train)) in specs.iter().enumerate() {
         let map = parse_mapping(spec)?;
         let mut units: Vec<&[(&str, f64)]> = Vec::new();
@@ -133,7 +150,8 @@ fn experiments(
                 )));
             }
         }
-        let tab = read_csv(&text, &path, &map, &units)?;
+        let tab = read_csv(&text, &path, &map, &units, opts)?;
+        counts.push(tab.rows);
         let col = |p: &str| {
             map.iter()
                 .position(|m| m.port == p)
@@ -174,7 +192,7 @@ fn experiments(
             segment_starts: tab.segment_starts,
         });
     }
-    Ok(out)
+    Ok((out, counts))
 }
 
 /// Diagnose a recording against a model: see the crate doc. Never panics on bad input.
@@ -192,10 +210,12 @@ pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
         .and_then(|f| f.as_str())
         .unwrap_or(if flume_file { "padova-flume" } else { "" });
     let t0 = std::time::Instant::now();
+    let rows;
     let rig: Box<dyn Rig> = match family {
         "cascaded-tanks" => {
             const V: &[(&str, f64)] = &[("V", 1.0), ("mV", 1e-3)];
-            let exps = experiments(request, &[("u", V), ("y", V)], 2)?;
+            let (exps, r) = experiments_counted(request, &[("u", V), ("y", V)], 2)?;
+            rows = r;
             let k = [
                 num(&v, "k1_sqrt_v_per_s", &mpath)?,
                 num(&v, "k2_sqrt_v_per_s", &mpath)?,
@@ -208,7 +228,8 @@ pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
         "emps-force" => {
             const V: &[(&str, f64)] = &[("V", 1.0)];
             const M: &[(&str, f64)] = &[("m", 1.0), ("mm", 1e-3), ("um", 1e-6)];
-            let exps = experiments(request, &[("u", V), ("q", M)], 2)?;
+            let (exps, r) = experiments_counted(request, &[("u", V), ("q", M)], 2)?;
+            rows = r;
             let gtau = num(&v, "gtau_n_per_v", &mpath)?;
             let mass = num(&v, "mass_kg", &mpath)?;
             let e = &exps[0];
@@ -220,7 +241,8 @@ pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
             const CM: &[(&str, f64)] = &[("cm", 1.0), ("mm", 0.1), ("m", 100.0)];
             const MM: &[(&str, f64)] = &[("mm", 1.0), ("cm", 10.0), ("m", 1000.0)];
             let ports: &[(&str, &[(&str, f64)])] = &[("u", S), ("probe_inlet", CM), ("weir_pot", MM), ("probe_sea", CM)];
-            let exps = experiments(request, ports, 2)?;
+            let (exps, r) = experiments_counted(request, ports, 2)?;
+            rows = r;
             let mapped = |port: &str| parse_mapping(&request.columns).map(|m| m.iter().any(|c| c.port == port));
             let present = flume::Present { pot: mapped("weir_pot")?, sea: mapped("probe_sea")? };
             let plant = plant_emulator::parse_model(&text, &mpath).map_err(|e| DiagnoseError::Model { path: mpath.clone(), detail: e.to_string() })?;
@@ -260,6 +282,7 @@ pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
         &text,
         t0,
     )?;
+    report.recording_rows = rows;
     report.test = test
         .map(|t| t.score(report.final_model(), &report.baseline))
         .transpose()?;

@@ -101,6 +101,9 @@ pub struct Report {
     pub wall_time_s: f64,
     /// The untouched test experiment's scores, when the request names one.
     pub test: Option<TestReport>,
+    /// What the recording's rows were, per mapping (estimation, then held-out): samples, and
+    /// gaps by why (`--gaps-allowed` counts damaged rows as gaps; `crate::recording`).
+    pub recording_rows: Vec<crate::recording::RowCounts>,
     /// Held-out residuals before/after per channel (for the plots), `(t_s, before, after)`.
     #[serde(skip)]
     pub plot: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)>,
@@ -368,6 +371,7 @@ pub fn build(
         verdict,
         wall_time_s: t0.elapsed().as_secs_f64(),
         test: None,
+        recording_rows: Vec::new(),
         plot,
     })
 }
@@ -390,6 +394,13 @@ impl Report {
             "diagnosis of {} against {} ({}), {:.1} s",
             self.recording, self.model_file, self.family, self.wall_time_s
         );
+        for r in self.recording_rows.iter().filter(|r| r.damaged() > 0) {
+            let _ = writeln!(
+                s,
+                "  recording: {} of {} rows counted as gaps because damaged (--gaps-allowed): {} not a number, {} ragged, {} absurd; {} gaps marked empty or non-finite",
+                r.damaged(), r.rows, r.gap_non_numeric, r.gap_ragged, r.gap_absurd, r.gap_empty_or_non_finite
+            );
+        }
         for (l, (name, unit)) in self.localisation.iter().zip(&self.channels) {
             let _ = writeln!(
                 s,

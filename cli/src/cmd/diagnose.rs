@@ -24,6 +24,11 @@ pub struct DiagnoseArgs {
     /// Sample time when the mapping has no `t`.
     #[arg(long)]
     pub sample_time_s: Option<f64>,
+    /// Count damaged rows as gaps instead of refusing the recording: a row with another number
+    /// of cells than the header, a mapped cell that is not a number, an absurd reading
+    /// (docs/diagnosis.md, "Recordings"). Empty cells and `nan` are gaps without it.
+    #[arg(long)]
+    pub gaps_allowed: bool,
     /// Output folder for report.json, the improved model and the plots (default: a fresh
     /// folder under reports/runs/).
     #[arg(long)]
@@ -37,6 +42,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<Status, CliError> {
     req.holdout_columns = a.holdout_columns.clone();
     req.holdout_fraction = a.holdout_fraction;
     req.sample_time_s = a.sample_time_s;
+    req.gaps_allowed = a.gaps_allowed;
     let report = diagnosis::diagnose(&req).map_err(|e| match e {
         // a model that loads but cannot be simulated on the recording is a run failure
         diagnosis::DiagnoseError::Simulation(_) => CliError::run(e),

@@ -346,7 +346,10 @@ fn hostile_recording_csvs_get_an_error_never_a_panic_or_a_huge_allocation() {
                     }
                 })
                 .collect();
-            let _ = diagnosis::recording::read_csv(&text, "fuzzed.csv", &map, &tables);
+            for gaps_allowed in [false, true] {
+                let opts = diagnosis::recording::ReadOptions { gaps_allowed };
+                let _ = diagnosis::recording::read_csv(&text, "fuzzed.csv", &map, &tables, opts);
+            }
         }
         // The mapping itself is user text too.
         let _ = diagnosis::recording::parse_mapping(&text);

@@ -75,13 +75,20 @@ fn cascaded_tanks_chosen_on_uest_alone_names_nothing_and_scores_yval_untouched_u
 /// The tanks family on uEst/yEst with the last 30 % held out, as `diagnose` builds it.
 fn tanks_on_uest_last_30_percent_held_out() -> diagnosis::tanks::Tanks {
     use diagnosis::model::Experiment;
-    use diagnosis::recording::{parse_mapping, read_csv};
+    use diagnosis::recording::{parse_mapping, read_csv, ReadOptions};
     use diagnosis::tanks::{Tanks, TanksNominal, PORTS};
     let text =
         std::fs::read_to_string(testkit::repo().join("data/cascaded-tanks/dataBenchmark.csv"))
             .unwrap();
     let map = parse_mapping("u=uEst[V],y=yEst[V]").unwrap();
-    let tab = read_csv(&text, "dataBenchmark.csv", &map, &[PORTS[0].1, PORTS[1].1]).unwrap();
+    let tab = read_csv(
+        &text,
+        "dataBenchmark.csv",
+        &map,
+        &[PORTS[0].1, PORTS[1].1],
+        ReadOptions::default(),
+    )
+    .unwrap();
     let n = tab.columns[0].len();
     let t_s: Vec<f64> = (0..n).map(|k| 4.0 * k as f64).collect();
     let cut = 0.7 * t_s[n - 1];
