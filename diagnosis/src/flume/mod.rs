@@ -307,22 +307,29 @@ impl Flume {
         }
         let nb = self.n_base();
         let mut head_m = th[nb - 2] - th[nb - 1];
+        let mut before: Option<FlumeState> = None;
         for s in 0..ex.segment_starts.len() {
             let r = ex.segment(s);
-            let (sea, lag) = if x == 0 && s == 0 {
-                (th[nb - 2], th[nb - 1])
-            } else {
-                let lag = ex.y[0][r.start] * 0.01;
-                let sea = self
-                    .sea_index()
-                    .map(|i| ex.y[i][r.start] * 0.01)
-                    .unwrap_or(lag + head_m);
-                (sea, lag)
-            };
-            let mut st = FlumeState {
-                sea_m: sea,
-                lagoon_m: lag,
-                inlet_m3_s: orifice_flow_m3_s(c.inlet_area_m2, sea - lag, c.laminar_head_m),
+            let bridged = before.filter(|_| bridges(ex, r.start));
+            let mut st = match bridged {
+                Some(st) => st,
+                None => {
+                    let (sea, lag) = if x == 0 && s == 0 {
+                        (th[nb - 2], th[nb - 1])
+                    } else {
+                        let lag = ex.y[0][r.start] * 0.01;
+                        let sea = self
+                            .sea_index()
+                            .map(|i| ex.y[i][r.start] * 0.01)
+                            .unwrap_or(lag + head_m);
+                        (sea, lag)
+                    };
+                    FlumeState {
+                        sea_m: sea,
+                        lagoon_m: lag,
+                        inlet_m3_s: orifice_flow_m3_s(c.inlet_area_m2, sea - lag, c.laminar_head_m),
+                    }
+                }
             };
             let mut prev = crest[r.start];
             for k in r {
@@ -357,8 +364,24 @@ impl Flume {
                 }
             }
             head_m = st.sea_m - st.lagoon_m;
+            before = Some(st);
         }
         Ok(lv)
+    }
+}
+
+/// The longest gap, in sample periods (the period before it), that the hydraulics run through
+/// instead of restarting from the measured levels (chosen: a few damaged rows, not a pause).
+/// The last step before the gap spans it (the crest moves from the last command before it to
+/// the first after it); a restart would instead take the lagoon's slow level from one noisy
+/// reading and carry that error for minutes.
+pub const MAX_BRIDGED_GAP_PERIODS: f64 = 10.0;
+
+/// Whether the gap before sample `k` (a segment start) is bridged.
+fn bridges(ex: &Experiment, k: usize) -> bool {
+    k >= 2 && {
+        let (gap, period) = (ex.t_s[k] - ex.t_s[k - 1], ex.t_s[k - 1] - ex.t_s[k - 2]);
+        period > 0.0 && gap <= MAX_BRIDGED_GAP_PERIODS * period
     }
 }
 
