@@ -135,6 +135,14 @@ fn a_recording_cut_short_is_truncated_with_exit_1_not_reproduced_and_replays_fro
         err.contains("the 1234 recorded commands match (max difference 0 steps), but the recording is truncated after row 1234"),
         "{err}"
     );
+    // Cut at a row boundary (1234 complete rows, nothing partial): truncated as well.
+    std::fs::write(&rec, &good[..at - 17]).unwrap();
+    let (code, stdout, err) = replay(&[rec.to_str().unwrap()]);
+    assert_eq!(code, 1, "{stdout}{err}");
+    assert!(
+        err.contains("the 1234 recorded commands match") && err.contains("(no end marker)"),
+        "{err}"
+    );
     // Without the summary, the MCAP beside the recording (the scenario and model attached to
     // it) is the source: the complete recording reproduces, the cut one is truncated.
     std::fs::remove_file(&summary).unwrap();
