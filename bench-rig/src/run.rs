@@ -7,6 +7,7 @@
 //! the loop; the recording goes through a buffered writer.
 
 pub use crate::row::{Row, RowSink};
+pub use crate::scenario::names::{recording_file_name, slug};
 
 use crate::laws::{build_controller, build_reference, initial_level_cm, AnyReference};
 use crate::recording::{Recorder, RecorderOptions};
@@ -377,11 +378,6 @@ impl RowSink for Scoring {
     }
 }
 
-/// `recording-<slug>.csv`.
-pub fn recording_file_name(controller_name: &str) -> String {
-    format!("recording-{}.csv", slug(controller_name))
-}
-
 /// Everything the loop needs from a scenario and its plant, checked.
 pub struct Prepared {
     /// Period, run length, controlled sensor and bumpless start command.
@@ -526,37 +522,4 @@ pub fn run_controller_timed(
     )?;
     let wall = clock.now_s() - started;
     scoring.finish(spec, end.outcome, wall)
-}
-
-/// A file-name-safe form of a controller name.
-pub fn slug(name: &str) -> String {
-    let s: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() {
-                c.to_ascii_lowercase()
-            } else {
-                '-'
-            }
-        })
-        .collect();
-    let mut out = String::new();
-    for part in s.split('-').filter(|p| !p.is_empty()) {
-        if !out.is_empty() {
-            out.push('-');
-        }
-        out.push_str(part);
-    }
-    out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn slug_keeps_alphanumerics() {
-        assert_eq!(slug("i-PI (rule, Levant)"), "i-pi-rule-levant");
-        assert_eq!(slug("PI Table 3"), "pi-table-3");
-    }
 }

@@ -163,44 +163,22 @@ pub fn model_digest(text: &str) -> String {
     format!("{h:016x}")
 }
 
-/// Builds the scenario's plant at the requested fidelity.
+/// Builds the scenario's plant at the requested fidelity: the model file, the scenario's
+/// `[plant]` changes, then everything the scenario asks of it checked before any run
+/// (`scenario::against_model`: controlled sensor, limits, control period, initial level, sweep
+/// parameters) and its faults compiled. A model error names the model file, a scenario error
+/// the scenario's line and field.
 pub fn plant_for(sc: &Scenario, fidelity: Option<FidelitySpec>) -> Result<Plant, BenchError> {
-    let mut plant = plant_emulator::parse_model(&sc.model_text, &sc.model_origin)
+    let model = plant_emulator::parse_model(&sc.model_text, &sc.model_origin)
         .map_err(|e| BenchError::Model(e.to_string()))?;
-    if let Some(pl) = &sc.file.plant {
-        let at = |e: plant_emulator::ModelError| {
-            BenchError::Model(format!("{}: [plant]: {e}", sc.path.display()))
-        };
-        for (name, d) in &pl.sensor_delay_s {
-            plant = plant.with_sensor_delay(name, *d).map_err(at)?;
-        }
-        for s in &pl.scale {
-            plant = plant
-                .with_scaled_parameter(&s.component, &s.field, s.factor)
-                .map_err(at)?;
-        }
-    }
+    let plant = crate::scenario::against_model::apply_plant(sc, model)?;
     let f = match fidelity.unwrap_or(sc.file.scenario.fidelity) {
         FidelitySpec::Reduced => Fidelity::Reduced,
         FidelitySpec::Full => Fidelity::Full,
     };
-    let sensor = &sc.file.scenario.controlled_sensor;
-    if !plant.sensors().iter().any(|c| &c.name == sensor.get_ref()) {
-        let (line, col) = crate::scenario::line_col(&sc.text, sensor.span().start);
-        let names: Vec<&str> = plant.sensors().iter().map(|c| c.name.as_str()).collect();
-        return Err(crate::scenario::ScenarioError::Invalid {
-            path: sc.path.display().to_string(),
-            line,
-            col,
-            message: format!(
-                "field `controlled_sensor`: expected a sensor of model `{}` (one of: {}), found `{}`",
-                plant.name(),
-                names.join(", "),
-                sensor.get_ref()
-            ),
-        }
-        .into());
-    }
+    let level0 = crate::laws::initial_level_cm(sc)
+        .map_err(|e| BenchError::Model(format!("{}: {e}", sc.path.display())))?;
+    crate::scenario::against_model::check(sc, &plant, level0)?;
     let plant = plant.with_fidelity(f);
     crate::faults::compile_all(sc, &plant)?;
     Ok(plant)

@@ -369,15 +369,10 @@ pub fn merge(sc: &Scenario, parts: &[SweepPart]) -> Result<SweepSummary, SweepEr
     if parts.iter().any(|p| p.scenario != sc.file.scenario.name) {
         return Err(SweepError("the shares come from another scenario".into()));
     }
-    let metrics = [
-        "itse_cm2_s2",
-        "max_abs_error_after_transient_cm",
-        "rms_error_after_transient_cm",
-        "tv_u_steps",
-    ];
+    let metrics = crate::scenario::SWEEP_GATE_METRICS;
     let mut spreads = Vec::new();
     for c in &sc.file.controllers {
-        for m in metrics {
+        for &m in metrics {
             let vals: Vec<f64> = results
                 .iter()
                 .filter_map(|r| r.controllers.iter().find(|f| f.controller == c.name))

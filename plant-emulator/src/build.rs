@@ -179,6 +179,36 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
         _ => Err(cx.undefined(field, n, "the name of a [[volume]] or [[reservoir]]")),
     };
 
+    let solver = match &raw.solver {
+        Some(s) => Solver {
+            max_substep_s: cx.opt(
+                "max_substep_s",
+                &s.max_substep_s,
+                0.01,
+                Rule::Positive,
+                "a positive time in s",
+            )?,
+            motor_substep_s: cx.opt(
+                "motor_substep_s",
+                &s.motor_substep_s,
+                5e-5,
+                Rule::Positive,
+                "a positive time in s",
+            )?,
+            max_dt_s: cx.opt(
+                "max_dt_s",
+                &s.max_dt_s,
+                60.0,
+                Rule::Positive,
+                "a positive time in s",
+            )?,
+        },
+        None => Solver {
+            max_substep_s: 0.01,
+            motor_substep_s: 5e-5,
+            max_dt_s: 60.0,
+        },
+    };
     let mut volumes = Vec::with_capacity(nv);
     for v in &raw.volume {
         let max_level_m = cx.num(
@@ -204,6 +234,18 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
                 "a level >= 0 in m",
             )?,
         });
+        if let Some(l) = &v.initial_level_m {
+            if *l.get_ref() > max_level_m {
+                return Err(ModelError::new(
+                    K::InvalidValue,
+                    origin,
+                    cx.at(l),
+                    "initial_level_m",
+                    format!("a level no higher than max_level_m = {max_level_m:?} m"),
+                    format!("{:?}", l.get_ref()),
+                ));
+            }
+        }
     }
     let mut reservoirs = Vec::new();
     for r in &raw.reservoir {
@@ -328,6 +370,27 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
         });
     }
 
+    let max_delay_s = crate::bounds::max_delay_s(solver.max_substep_s);
+    let delay = |v: &Option<Num>| -> Result<f64, ModelError> {
+        let d = cx.opt(
+            "delay_s",
+            v,
+            0.0,
+            Rule::NonNegative,
+            "a transport delay >= 0 in s",
+        )?;
+        match v {
+            Some(v) if d > max_delay_s => Err(ModelError::new(
+                K::InvalidValue,
+                origin,
+                cx.at(v),
+                "delay_s",
+                format!("a transport delay of at most {max_delay_s} s (what the delay line holds at max_substep_s = {} s)", solver.max_substep_s),
+                format!("{d:?}"),
+            )),
+            _ => Ok(d),
+        }
+    };
     let mut sensors = Vec::new();
     for p in &raw.probe {
         sensors.push(Sensor {
@@ -355,13 +418,7 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
                     "a finite offset in cm",
                 )?,
             },
-            delay_s: cx.opt(
-                "delay_s",
-                &p.delay_s,
-                0.0,
-                Rule::NonNegative,
-                "a transport delay >= 0 in s",
-            )?,
+            delay_s: delay(&p.delay_s)?,
         });
     }
     for p in &raw.potentiometer {
@@ -391,46 +448,10 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
                     "a finite offset in mm",
                 )?,
             },
-            delay_s: cx.opt(
-                "delay_s",
-                &p.delay_s,
-                0.0,
-                Rule::NonNegative,
-                "a transport delay >= 0 in s",
-            )?,
+            delay_s: delay(&p.delay_s)?,
         });
     }
 
-    let solver = match &raw.solver {
-        Some(s) => Solver {
-            max_substep_s: cx.opt(
-                "max_substep_s",
-                &s.max_substep_s,
-                0.01,
-                Rule::Positive,
-                "a positive time in s",
-            )?,
-            motor_substep_s: cx.opt(
-                "motor_substep_s",
-                &s.motor_substep_s,
-                5e-5,
-                Rule::Positive,
-                "a positive time in s",
-            )?,
-            max_dt_s: cx.opt(
-                "max_dt_s",
-                &s.max_dt_s,
-                60.0,
-                Rule::Positive,
-                "a positive time in s",
-            )?,
-        },
-        None => Solver {
-            max_substep_s: 0.01,
-            motor_substep_s: 5e-5,
-            max_dt_s: 60.0,
-        },
-    };
     let fidelity = match raw
         .model
         .fidelity
@@ -456,6 +477,7 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
         Some(sea) => sea_spec(&cx, sea)?.map(|spec| (spec, cx.at(&sea.model))),
     };
 
+    check_substeps(&cx, raw, &solver, drive.spec.tick_s)?;
     let net = Network {
         volumes,
         reservoirs,
@@ -523,6 +545,56 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
         );
     }
     Ok(plant)
+}
+
+/// Refuses a solver or drive whose step of `max_dt_s` would take more than
+/// [`crate::bounds::MAX_SUBSTEPS_PER_STEP`] sub-steps of one kind; the error stands at the
+/// sub-step's own value, or at `max_dt_s` when the sub-step is the default.
+fn check_substeps(
+    cx: &Ctx<'_>,
+    raw: &RawModel,
+    solver: &Solver,
+    tick_s: f64,
+) -> Result<(), ModelError> {
+    let s = raw.solver.as_ref();
+    let tick = raw
+        .drive
+        .as_ref()
+        .map(|d| &d.get_ref().pulse_generator.tick_s);
+    for c in crate::bounds::counts(solver, tick_s) {
+        if c.ok() {
+            continue;
+        }
+        let own = match c.field {
+            "max_substep_s" => s.and_then(|s| s.max_substep_s.as_ref()),
+            "motor_substep_s" => s.and_then(|s| s.motor_substep_s.as_ref()),
+            _ => tick,
+        };
+        let max_dt = s.and_then(|s| s.max_dt_s.as_ref());
+        let (field, at, expected, found) = match (own, max_dt) {
+            (None, Some(dt)) => (
+                "max_dt_s",
+                cx.at(dt),
+                c.expected_max_dt(),
+                format!("{:?}", solver.max_dt_s),
+            ),
+            (v, _) => (
+                c.field,
+                v.and_then(|v| cx.at(v)),
+                c.expected(solver.max_dt_s),
+                c.found(),
+            ),
+        };
+        return Err(ModelError::new(
+            K::InvalidValue,
+            cx.origin,
+            at,
+            field,
+            expected,
+            found,
+        ));
+    }
+    Ok(())
 }
 
 /// Largest microstep division a model may declare (see `microsteps_per_step`).
@@ -778,6 +850,19 @@ fn build_drive(cx: &Ctx<'_>, d: &Spanned<crate::model::RawDrive>) -> Result<Driv
                 format!("{steps} steps"),
             ));
         }
+    }
+    if drive.max_steps <= drive.min_steps {
+        return Err(ModelError::new(
+            K::InvalidValue,
+            cx.origin,
+            cx.at(&es.max_travel_mm),
+            "max_travel_mm",
+            "a travel at least one step above min_travel_mm",
+            format!(
+                "{:?} ({} steps, as many as the lower end)",
+                drive.spec.max_travel_mm, drive.max_steps
+            ),
+        ));
     }
     Ok(drive)
 }

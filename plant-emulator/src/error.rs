@@ -83,6 +83,14 @@ impl ModelError {
     pub fn field(&self) -> &str {
         &self.0.field
     }
+    /// What the field should have held ("a positive area in m^2").
+    pub fn expected(&self) -> &str {
+        &self.0.expected
+    }
+    /// What it held.
+    pub fn found(&self) -> &str {
+        &self.0.found
+    }
 }
 
 impl fmt::Display for ModelError {

@@ -16,6 +16,8 @@
 //! - `sensors`: ultrasonic probe and potentiometer measurement models.
 //! - `model`: the TOML schema and the mapping of parse errors to [`ModelError`].
 //! - `build`: validation and assembly of a [`Plant`] from the schema.
+//! - [`bounds`]: the sub-step counts and the sensor delay a model may ask for (work and memory
+//!   of a step bounded whatever the file says).
 //! - `scale`: [`Plant::with_scaled_parameter`] for plant variations.
 //! - `plant`: [`Plant`], [`PlantState`], stepping, equilibrium, sensing, truth.
 //! - `error`: [`ModelError`], [`PlantError`].
@@ -40,6 +42,7 @@
 //! }
 //! ```
 
+pub mod bounds;
 mod build;
 mod drive;
 mod error;
@@ -56,6 +59,7 @@ mod sensors;
 pub mod stepper;
 mod uncertain;
 
+pub use build::MAX_MICROSTEPS_PER_STEP;
 pub use drive::{replay_reduced, PulseProfile};
 pub use error::{ModelError, ModelErrorKind, PlantError};
 pub use plant::{ChannelInfo, Fidelity, Health, Plant, PlantState, StepReport};

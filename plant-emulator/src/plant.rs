@@ -236,6 +236,20 @@ impl Plant {
     pub fn max_step_rate_steps_per_s(&self) -> f64 {
         self.drive.spec.max_rate_steps_per_s
     }
+    /// The most sub-steps of one kind (hydraulic, motor, pulse-generator tick) that one step of
+    /// [`Plant::max_dt_s`] takes: at most [`crate::bounds::MAX_SUBSTEPS_PER_STEP`] for every
+    /// plant that loaded, so a step's work is bounded.
+    pub fn max_substeps_per_step(&self) -> f64 {
+        crate::bounds::counts(&self.solver, self.drive.spec.tick_s)
+            .iter()
+            .map(|c| c.count)
+            .fold(0.0, f64::max)
+    }
+    /// The longest `dt` one [`Plant::step`] accepts \[s\] (`[solver] max_dt_s`); a longer one
+    /// is reported as out-of-range health.
+    pub fn max_dt_s(&self) -> f64 {
+        self.solver.max_dt_s
+    }
     /// Motor, driver and load parameters of the full-fidelity drive.
     pub fn motor(&self) -> &crate::stepper::MotorParams {
         &self.drive.motor
@@ -287,7 +301,8 @@ impl Plant {
     }
 
     /// The plant with sensor `name`'s transport delay set to `delay_s` \[s\] (the delay model:
-    /// src/sensors.rs). Errors on an unknown sensor or a delay that is negative or not finite.
+    /// src/sensors.rs). Errors on an unknown sensor or a delay that is negative, not finite or
+    /// longer than its history holds ([`crate::bounds::max_delay_s`]).
     pub fn with_sensor_delay(&self, name: &str, delay_s: f64) -> Result<Plant, ModelError> {
         let mut p = self.clone();
         let Some(s) = p.sensors.iter_mut().find(|s| s.name == name) else {
@@ -300,13 +315,14 @@ impl Plant {
                 "no such sensor",
             ));
         };
-        if !(delay_s.is_finite() && delay_s >= 0.0) {
+        let max_s = crate::bounds::max_delay_s(self.solver.max_substep_s);
+        if !(delay_s.is_finite() && delay_s >= 0.0 && delay_s <= max_s) {
             return Err(ModelError::new(
                 K::InvalidValue,
                 "with_sensor_delay",
                 None,
                 format!("{name}.delay_s"),
-                "a transport delay >= 0 in s",
+                format!("a transport delay >= 0 in s, at most {max_s} s (what the delay line holds at max_substep_s = {} s)", self.solver.max_substep_s),
                 format!("{delay_s:?}"),
             ));
         }

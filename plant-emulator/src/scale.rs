@@ -18,6 +18,17 @@ fn unknown(component: &str, field: &str, what: &str) -> ModelError {
     )
 }
 
+fn out_of_range(component: &str, field: &str, factor: f64, what: &str) -> ModelError {
+    ModelError::new(
+        K::InvalidValue,
+        "with_scaled_parameter",
+        None,
+        format!("{component}.{field}"),
+        what,
+        format!("{factor:?}"),
+    )
+}
+
 impl Plant {
     /// Scale a named parameter for plant variations, e.g. `("inlet", "area_m2", 1.3)`,
     /// `("weir", "discharge_coefficient", 0.9)`, `("pump", "flow_m3_s", 1.05)`, a sensor's
@@ -65,6 +76,14 @@ impl Plant {
                         "area_m2, max_level_m or initial_level_m",
                     ))
                 }
+            }
+            if v.initial_level_m > v.max_level_m {
+                return Err(out_of_range(
+                    component,
+                    field,
+                    factor,
+                    "a factor that keeps initial_level_m no higher than max_level_m",
+                ));
             }
         } else if let Some(r) = p.net.reservoirs.iter_mut().find(|r| r.name == component) {
             match field {
@@ -118,26 +137,39 @@ impl Plant {
                 (SensorKind::Potentiometer { resolution_mm, .. }, "resolution_mm") => {
                     scale(resolution_mm, Rule::NonNegative)?
                 }
-                (_, "delay_s") => scale(&mut s.delay_s, Rule::NonNegative)?,
+                (_, "delay_s") => {
+                    scale(&mut s.delay_s, Rule::NonNegative)?;
+                    if s.delay_s > crate::bounds::max_delay_s(p.solver.max_substep_s) {
+                        return Err(out_of_range(
+                            component,
+                            field,
+                            factor,
+                            "a factor that keeps the delay within what its history holds (bounds::max_delay_s)",
+                        ));
+                    }
+                }
                 _ => return Err(unknown(component, field, "a parameter of this sensor")),
             }
         } else if component == p.drive.spec.name {
             let mut s = p.drive.spec.clone();
-            let x = match field {
-                "max_rate_steps_per_s" => &mut s.max_rate_steps_per_s,
-                "acceleration_steps_per_s2" => &mut s.acceleration_steps_per_s2,
-                "resistance_ohm" => &mut s.resistance_ohm,
-                "inductance_h" => &mut s.inductance_h,
-                "inertia_kg_m2" => &mut s.inertia_kg_m2,
-                "current_rms_a" => &mut s.current_rms_a,
-                "nominal_torque_n_m" => &mut s.nominal_torque_n_m,
-                "viscous_damping_n_m_s_per_rad" => &mut s.viscous_damping_n_m_s_per_rad,
-                "detent_torque_n_m" => &mut s.detent_torque_n_m,
-                "iron_loss_resistance_ohm" => &mut s.iron_loss_resistance_ohm,
-                "bus_voltage_v" => &mut s.bus_voltage_v,
-                "current_loop_bandwidth_hz" => &mut s.current_loop_bandwidth_hz,
-                "moving_mass_kg" => &mut s.moving_mass_kg,
-                "friction_torque_n_m" => &mut s.friction_torque_n_m,
+            // The rule of each field is the model file's (build.rs): positive, or >= 0.
+            let (x, rule) = match field {
+                "max_rate_steps_per_s" => (&mut s.max_rate_steps_per_s, Rule::Positive),
+                "acceleration_steps_per_s2" => (&mut s.acceleration_steps_per_s2, Rule::Positive),
+                "resistance_ohm" => (&mut s.resistance_ohm, Rule::Positive),
+                "inductance_h" => (&mut s.inductance_h, Rule::Positive),
+                "inertia_kg_m2" => (&mut s.inertia_kg_m2, Rule::Positive),
+                "current_rms_a" => (&mut s.current_rms_a, Rule::Positive),
+                "nominal_torque_n_m" => (&mut s.nominal_torque_n_m, Rule::Positive),
+                "viscous_damping_n_m_s_per_rad" => {
+                    (&mut s.viscous_damping_n_m_s_per_rad, Rule::NonNegative)
+                }
+                "detent_torque_n_m" => (&mut s.detent_torque_n_m, Rule::NonNegative),
+                "iron_loss_resistance_ohm" => (&mut s.iron_loss_resistance_ohm, Rule::Positive),
+                "bus_voltage_v" => (&mut s.bus_voltage_v, Rule::Positive),
+                "current_loop_bandwidth_hz" => (&mut s.current_loop_bandwidth_hz, Rule::Positive),
+                "moving_mass_kg" => (&mut s.moving_mass_kg, Rule::NonNegative),
+                "friction_torque_n_m" => (&mut s.friction_torque_n_m, Rule::NonNegative),
                 _ => {
                     return Err(unknown(
                         component,
@@ -146,7 +178,7 @@ impl Plant {
                     ))
                 }
             };
-            scale(x, Rule::NonNegative)?;
+            scale(x, rule)?;
             p.drive = Drive::derive(s);
         } else {
             return Err(unknown(component, field, "the name of a component"));

@@ -16,6 +16,8 @@
 //! the state is created, sized for readings as often as every solver sub-step; readings more
 //! frequent than that drop the oldest entry, which shortens the delay instead of allocating.
 
+use crate::bounds::MAX_DELAY_ENTRIES;
+
 /// What a sensor measures.
 #[derive(Clone, Debug)]
 pub(crate) enum SensorKind {
@@ -39,9 +41,6 @@ pub(crate) struct Sensor {
     /// Pure transport delay D \[s\], `>= 0`.
     pub delay_s: f64,
 }
-
-/// Largest history a delay line holds (entries), whatever the delay and sub-step.
-const MAX_DELAY_ENTRIES: usize = 1 << 20;
 
 /// The history of one sensor's true quantity, for its transport delay (module doc).
 /// Preallocated: `push_and_read` never allocates.

@@ -71,10 +71,10 @@ pub struct FaultSpec {
 pub struct FaultSettings {
     /// Plausible range of the controlled reading, cm: a sample outside it is rejected at the
     /// controller's input like a non-finite one (the command is held and the sample counted).
-    /// Unset: only non-finite samples are rejected.
+    /// Unset: only non-finite samples are rejected. Finite, and below `valid_level_max_cm`.
     #[serde(default)]
     pub valid_level_min_cm: Option<f64>,
-    /// Upper end of the plausible range, cm (unset: no upper bound).
+    /// Upper end of the plausible range, cm (unset: no upper bound); finite.
     #[serde(default)]
     pub valid_level_max_cm: Option<f64>,
     /// `[faults.must_hold]`: the invariants gated by `tidebench check`.
@@ -95,10 +95,12 @@ pub struct MustHold {
     /// drive's whole travel).
     #[serde(default)]
     pub weir_within_travel: bool,
-    /// Lower end of the allowed crest travel, mm (default: the drive's lower travel limit).
+    /// Lower end of the allowed crest travel, mm (default: the drive's lower travel limit);
+    /// finite, below the upper end.
     #[serde(default)]
     pub weir_travel_min_mm: Option<f64>,
-    /// Upper end of the allowed crest travel, mm (default: the drive's upper travel limit).
+    /// Upper end of the allowed crest travel, mm (default: the drive's upper travel limit);
+    /// finite.
     #[serde(default)]
     pub weir_travel_max_mm: Option<f64>,
     /// While a fault corrupts the controlled reading (nan, dropout, out_of_range on the
@@ -106,9 +108,59 @@ pub struct MustHold {
     /// corrupted stretch on.
     #[serde(default)]
     pub safe_state_within_periods: Option<u64>,
-    /// ITSE bound for every controller of the scenario, cm^2 s^2.
+    /// ITSE bound for every controller of the scenario, cm^2 s^2 (finite, >= 0).
     #[serde(default)]
     pub itse_max_cm2_s2: Option<f64>,
+}
+
+/// Refuses `[faults]` settings that no run can be held to: a plausible range or an allowed
+/// crest travel with an end that is not finite or a lower end not below the upper (every
+/// reading, every travel outside: the range would reject all or hold nothing), an ITSE bound
+/// that is not finite and >= 0.
+pub fn check_settings(
+    s: &FaultSettings,
+    cx: &super::locate::Cx<'_>,
+) -> Result<(), super::ScenarioError> {
+    use super::locate::Seg::Key;
+    let m = &s.must_hold;
+    let ranges = [
+        (
+            &[Key("faults")][..],
+            ("valid_level_min_cm", s.valid_level_min_cm),
+            ("valid_level_max_cm", s.valid_level_max_cm),
+            "cm",
+        ),
+        (
+            &[Key("faults"), Key("must_hold")][..],
+            ("weir_travel_min_mm", m.weir_travel_min_mm),
+            ("weir_travel_max_mm", m.weir_travel_max_mm),
+            "mm",
+        ),
+    ];
+    for (table, (lo_name, lo), (hi_name, hi), unit) in ranges {
+        let at = |field| [table, &[Key(field)]].concat();
+        for (name, v) in [(lo_name, lo), (hi_name, hi)] {
+            if let Some(x) = v.filter(|x| !x.is_finite()) {
+                let what = format!("a finite value in {unit}");
+                return Err(cx.invalid(&at(name), name, &what, format!("{x:?}")));
+            }
+        }
+        if let (Some(lo), Some(hi)) = (lo, hi) {
+            if lo >= hi {
+                let what = format!("a value above {lo_name} = {lo} {unit}");
+                return Err(cx.invalid(&at(hi_name), hi_name, &what, format!("{hi:?}")));
+            }
+        }
+    }
+    if let Some(x) = m.itse_max_cm2_s2.filter(|x| !(x.is_finite() && *x >= 0.0)) {
+        return Err(cx.invalid(
+            &[Key("faults"), Key("must_hold"), Key("itse_max_cm2_s2")],
+            "itse_max_cm2_s2",
+            "a finite value >= 0 in cm^2 s^2",
+            format!("{x:?}"),
+        ));
+    }
+    Ok(())
 }
 
 /// Which side of the plant/controller link a link fault acts on.

@@ -4,7 +4,13 @@
 //! numeric field. Errors name the file, line, column, field and what was expected; the CLI maps
 //! them to exit code 2. The format is documented in scenarios/README.md.
 
+pub mod against_model;
+mod controllers;
 pub mod fault_spec;
+mod header;
+pub mod locate;
+pub mod names;
+mod tables;
 
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -139,12 +145,11 @@ pub struct SweepParameter {
 pub struct SweepGate {
     /// Name of a controller of the scenario.
     pub controller: String,
-    /// `itse_cm2_s2`, `max_abs_error_after_transient_cm`, `rms_error_after_transient_cm` or
-    /// `tv_u_steps` (checked when the sweep is merged).
+    /// One of [`SWEEP_GATE_METRICS`] (checked at load).
     pub metric: String,
     /// The quantile gated, in (0, 1] (nearest rank over the runs; 1 is the worst run).
     pub quantile: f64,
-    /// The largest value that passes, in the metric's unit.
+    /// The largest value that passes, in the metric's unit (finite, >= 0).
     pub max: f64,
 }
 
@@ -346,15 +351,17 @@ fn gauge_points(
         .collect())
 }
 
-/// `[limits]`: overrides of the drive's own limits.
+/// `[limits]`: narrower limits than the drive's own (checked against the model at load:
+/// `against_model`).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LimitsSpec {
-    /// Lowest command \[steps\]; only raises the drive's own lower travel limit.
+    /// Lowest command \[steps\], inside the drive's travel: raises its lower travel limit.
     pub min_steps: Option<i64>,
-    /// Highest command \[steps\]; only lowers the drive's own upper travel limit.
+    /// Highest command \[steps\], inside the drive's travel and above `min_steps`: lowers its
+    /// upper travel limit.
     pub max_steps: Option<i64>,
-    /// Largest command rate \[steps/s\]; only lowers the drive's own top step rate.
+    /// Largest command rate \[steps/s\], finite, > 0 and at most the drive's own top rate.
     pub max_rate_steps_per_s: Option<f64>,
 }
 
@@ -362,7 +369,9 @@ pub struct LimitsSpec {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
-    /// Unique in the scenario; names the recording file (`recording-<slug>.csv`).
+    /// Names the recording file (`recording-<slug>.csv`, [`names::slug`]): at most
+    /// [`names::MAX_NAME_BYTES`] bytes, with a letter or digit, and unique in the scenario once
+    /// made a file name (`PI (Table 3)` and `PI table 3` collide).
     pub name: String,
     /// `pi`, `ip`, `ipi`, `ipd`, `ipid` or `ipi-delay` (the delay-aware i-PI).
     pub kind: Spanned<String>,
@@ -512,14 +521,14 @@ pub struct Thresholds {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Comparison {
-    /// Metric name as in summary.json, e.g. "itse_cm2_s2".
+    /// Metric name as in summary.json, one of [`COMPARABLE_METRICS`], e.g. "itse_cm2_s2".
     pub metric: String,
     /// Name of the controller whose metric is the numerator.
     pub numerator: String,
-    /// Name of the controller whose metric is the denominator.
+    /// Name of the controller whose metric is the denominator (not the numerator).
     pub denominator: String,
     /// `tidebench check` fails when numerator / denominator is below this (or is not a number:
-    /// a denominator <= 0 or a metric missing).
+    /// a denominator <= 0 or a metric missing). Finite and > 0.
     pub min_ratio: f64,
 }
 
@@ -641,6 +650,29 @@ pub fn periods_of_duration(duration_s: f64, control_period_s: f64) -> Result<u64
     Ok(periods as u64)
 }
 
+/// The metrics a `[[compare]]` may name: the figures of a run's `metrics` in summary.json
+/// (its counts and window bounds are not figures to compare).
+pub const COMPARABLE_METRICS: &[&str] = &[
+    "itse_cm2_s2",
+    "ise_cm2_s",
+    "iae_cm_s",
+    "itae_cm_s2",
+    "rms_error_cm",
+    "max_abs_error_cm",
+    "max_abs_error_after_transient_cm",
+    "rms_error_after_transient_cm",
+    "tv_u_steps",
+    "reversals",
+];
+
+/// The metrics a sweep records per run, which a `[[sweep.gate]]` may name.
+pub const SWEEP_GATE_METRICS: &[&str] = &[
+    "itse_cm2_s2",
+    "max_abs_error_after_transient_cm",
+    "rms_error_after_transient_cm",
+    "tv_u_steps",
+];
+
 /// The most runs one `[sweep]` may ask for; each run is a whole scenario run, and the sweep
 /// keeps one result per run in memory.
 pub const MAX_SWEEP_RUNS: u64 = 100_000;
@@ -730,314 +762,26 @@ fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
             message,
         }
     })?;
-    let at = |span: std::ops::Range<usize>, field: &str, expected: &str, found: String| {
-        let (line, col) = line_col(text, span.start);
-        ScenarioError::Invalid {
-            path: shown.clone(),
-            line,
-            col,
-            message: format!("field `{field}`: expected {expected}, found {found}"),
-        }
-    };
-    let positive = |v: &Spanned<f64>, field: &str, what: &str| {
-        let x = *v.get_ref();
-        if x.is_finite() && x > 0.0 {
-            Ok(())
-        } else {
-            Err(at(v.span(), field, what, format!("{x}")))
-        }
+    let cx = locate::Cx {
+        text,
+        shown: &shown,
     };
     let h = &file.scenario;
-    positive(&h.duration_s, "duration_s", "a positive duration in s")?;
-    positive(
-        &h.control_period_s,
-        "control_period_s",
-        "a positive period in s",
-    )?;
-    if let Some(l) = &h.initial_level_cm {
-        positive(l, "initial_level_cm", "a positive level in cm")?;
-    }
-    if *h.control_period_s.get_ref() > *h.duration_s.get_ref() {
-        return Err(at(
-            h.control_period_s.span(),
-            "control_period_s",
-            "a period no longer than duration_s",
-            format!("{}", h.control_period_s.get_ref()),
-        ));
-    }
-    let periods = *h.duration_s.get_ref() / *h.control_period_s.get_ref();
-    if periods > MAX_PERIODS as f64 {
-        return Err(at(
-            h.duration_s.span(),
-            "duration_s",
-            &format!("at most {MAX_PERIODS} control periods (duration_s / control_period_s)"),
-            format!("{periods:e} periods"),
-        ));
-    }
-    if let Some(tr) = &h.transient_s {
-        let x = *tr.get_ref();
-        if !(x.is_finite() && x >= 0.0 && x < *h.duration_s.get_ref()) {
-            return Err(at(
-                tr.span(),
-                "transient_s",
-                "a time in [0, duration_s) in s",
-                format!("{x}"),
-            ));
-        }
-    }
-    check_reference(&file.reference, *h.control_period_s.get_ref(), text, &shown)?;
-    let periods_run = periods.round();
-    if let Some(tr) = &h.transient_s {
-        // The run's last period starts at (n - 1) h (the loop's t = k h): a transient after it
-        // leaves the "after transient" window empty, and its thresholds would gate nothing.
-        let last_start = (periods_run - 1.0).max(0.0) * *h.control_period_s.get_ref();
-        if *tr.get_ref() > last_start {
-            return Err(at(
-                tr.span(),
-                "transient_s",
-                &format!(
-                    "a time no later than the start of the run's last control period ({last_start} s), so the after-transient window holds a period"
-                ),
-                format!("{}", tr.get_ref()),
-            ));
-        }
-    }
-    if file.controllers.is_empty() {
-        return Err(ScenarioError::Invalid {
-            path: shown.clone(),
-            line: 1,
-            col: 1,
-            message: "expected at least one [[controller]] table".into(),
-        });
-    }
-    for (i, c) in file.controllers.iter().enumerate() {
-        if file.controllers[..i].iter().any(|o| o.name == c.name) {
-            return Err(ScenarioError::Invalid {
-                path: shown.clone(),
-                line: 1,
-                col: 1,
-                message: format!(
-                    "controller name `{}` is used twice; names must be unique",
-                    c.name
-                ),
-            });
-        }
-        let Some(kind) = LawKind::parse(c.kind.get_ref()) else {
-            return Err(at(
-                c.kind.span(),
-                "kind",
-                "one of pi, ip, ipi, ipd, ipid, ipi-delay",
-                format!("`{}`", c.kind.get_ref()),
-            ));
-        };
-        let kspan = c.kind.span();
-        let need = |v: &Option<Spanned<f64>>,
-                    field: &str,
-                    what: &str,
-                    required: bool|
-         -> Result<(), ScenarioError> {
-            match v {
-                Some(x) if required => positive(x, field, what),
-                Some(x) => Err(at(
-                    x.span(),
-                    field,
-                    &format!("no `{field}` for kind `{}`", c.kind.get_ref()),
-                    format!("{}", x.get_ref()),
-                )),
-                None if required => Err(at(
-                    kspan.clone(),
-                    field,
-                    &format!("`{field}` ({what}) for kind `{}`", c.kind.get_ref()),
-                    "nothing".into(),
-                )),
-                None => Ok(()),
-            }
-        };
-        need(
-            &c.kp_steps_per_cm,
-            "kp_steps_per_cm",
-            "a positive gain in steps/cm",
-            true,
-        )?;
-        need(
-            &c.ti_s,
-            "ti_s",
-            "a positive integral time in s",
-            kind.has_integral(),
-        )?;
-        need(
-            &c.td_s,
-            "td_s",
-            "a positive derivative time in s",
-            kind.has_derivative(),
-        )?;
-        need(
-            &c.alpha_cm_per_s_step,
-            "alpha_cm_per_s_step",
-            "a positive alpha in cm/(s step)",
-            kind.is_model_free(),
-        )?;
-        match (&c.delay_samples, kind == LawKind::IpiDelay) {
-            (None, true) => return Err(at(
-                kspan.clone(),
-                "delay_samples",
-                "`delay_samples` (the predictor's delay in control periods) for kind `ipi-delay`",
-                "nothing".into(),
-            )),
-            (Some(d), false) => {
-                return Err(at(
-                    d.span(),
-                    "delay_samples",
-                    &format!("no `delay_samples` for kind `{}`", c.kind.get_ref()),
-                    format!("{}", d.get_ref()),
-                ))
-            }
-            (Some(d), true) if *d.get_ref() > controller::delay_aware::MAX_DELAY_SAMPLES => {
-                return Err(at(
-                    d.span(),
-                    "delay_samples",
-                    &format!(
-                        "at most {} samples",
-                        controller::delay_aware::MAX_DELAY_SAMPLES
-                    ),
-                    format!("{}", d.get_ref()),
-                ))
-            }
-            _ => {}
-        }
-        need(
-            &c.predictor_gain_cm_per_s_step,
-            "predictor_gain_cm_per_s_step",
-            "a positive input gain in cm/(s step)",
-            false,
-        )
-        .or_else(|e| {
-            if kind == LawKind::IpiDelay {
-                c.predictor_gain_cm_per_s_step.as_ref().map_or(Ok(()), |x| {
-                    positive(
-                        x,
-                        "predictor_gain_cm_per_s_step",
-                        "a positive input gain in cm/(s step)",
-                    )
-                })
-            } else {
-                Err(e)
-            }
-        })?;
-        match (&c.derivative, kind.is_model_free()) {
-            (None, true) => {
-                return Err(at(
-                    kspan.clone(),
-                    "derivative",
-                    "a derivative estimator table for a model-free law",
-                    "nothing".into(),
-                ))
-            }
-            (Some(_), false) => {
-                return Err(at(
-                    kspan.clone(),
-                    "derivative",
-                    "no derivative estimator for kind `pi`",
-                    "one".into(),
-                ))
-            }
-            _ => {}
-        }
-        if let Some(DerivativeSpec::Levant { l_cm_per_s2, .. }) = &c.derivative {
-            if !(l_cm_per_s2.is_finite() && *l_cm_per_s2 > 0.0) {
-                return Err(at(
-                    kspan.clone(),
-                    "derivative.l_cm_per_s2",
-                    "a positive Levant gain in cm/s^2",
-                    format!("{l_cm_per_s2}"),
-                ));
-            }
-        }
-        if let Some(DerivativeSpec::Algebraic { window_samples }) = &c.derivative {
-            if !(2..=64).contains(window_samples) {
-                return Err(at(
-                    kspan.clone(),
-                    "derivative.window_samples",
-                    "a window of 2 to 64 samples",
-                    format!("{window_samples}"),
-                ));
-            }
-        }
-    }
-    for cmp in &file.comparisons {
-        for name in [&cmp.numerator, &cmp.denominator] {
-            if !file.controllers.iter().any(|c| &c.name == name) {
-                return Err(ScenarioError::Invalid {
-                    path: shown.clone(),
-                    line: 1,
-                    col: 1,
-                    message: format!("[[compare]] names controller `{name}`, which this scenario does not define"),
-                });
-            }
-        }
+    header::check(h, &cx)?;
+    header::reference(&file.reference, *h.control_period_s.get_ref(), &cx)?;
+    controllers::check(&file.controllers, &cx)?;
+    tables::comparisons(&file.comparisons, &file.controllers, &cx)?;
+    if let Some(l) = &file.limits {
+        tables::limits(l, &cx)?;
     }
     if let Some(pl) = &file.plant {
-        let bad = |message: String| ScenarioError::Invalid {
-            path: shown.clone(),
-            line: line_col(text, text.find("[plant").unwrap_or(0)).0,
-            col: 1,
-            message,
-        };
-        for (name, d) in &pl.sensor_delay_s {
-            if !(d.is_finite() && *d >= 0.0) {
-                return Err(bad(format!(
-                    "[plant] sensor_delay_s.{name}: expected a transport delay >= 0 in s, found {d}"
-                )));
-            }
-        }
-        for sc in &pl.scale {
-            if !(sc.factor.is_finite() && sc.factor > 0.0) {
-                return Err(bad(format!(
-                    "[[plant.scale]] {}.{}: expected a finite factor > 0, found {}",
-                    sc.component, sc.field, sc.factor
-                )));
-            }
-        }
+        tables::plant(pl, *h.duration_s.get_ref(), &cx)?;
     }
     if let Some(sw) = &file.sweep {
-        let bad = |message: String| ScenarioError::Invalid {
-            path: shown.clone(),
-            line: line_col(text, text.find("[sweep]").unwrap_or(0)).0,
-            col: 1,
-            message,
-        };
-        if sw.runs == 0 || sw.runs > MAX_SWEEP_RUNS {
-            return Err(bad(format!(
-                "[sweep] runs: expected 1 to {MAX_SWEEP_RUNS} runs, found {}",
-                sw.runs
-            )));
-        }
-        for p in &sw.parameters {
-            let ok = p.min_factor.is_finite()
-                && p.max_factor.is_finite()
-                && p.min_factor > 0.0
-                && p.min_factor < p.max_factor;
-            if !ok {
-                return Err(bad(format!(
-                    "[[sweep.parameter]] {}.{}: expected 0 < min_factor < max_factor, found [{}, {}] (an empty or inverted range)",
-                    p.component, p.field, p.min_factor, p.max_factor
-                )));
-            }
-        }
-        for g in &sw.gates {
-            if !file.controllers.iter().any(|c| c.name == g.controller) {
-                return Err(bad(format!(
-                    "[[sweep.gate]] names controller `{}`, which this scenario does not define",
-                    g.controller
-                )));
-            }
-            if !(g.quantile > 0.0 && g.quantile <= 1.0) {
-                return Err(bad(format!(
-                    "[[sweep.gate]] quantile: expected a value in (0, 1], found {}",
-                    g.quantile
-                )));
-            }
-        }
+        tables::sweep(sw, &file.controllers, &cx)?;
+    }
+    if let Some(fs) = &file.fault_settings {
+        fault_spec::check_settings(fs, &cx)?;
     }
     Ok(file)
 }
@@ -1049,136 +793,6 @@ fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
 /// made every sample NaN). The bound is a floor against nonsense, not a statement of what the
 /// flume can follow: how well a slower period is tracked is what the thresholds measure.
 pub const MIN_PERIODS_PER_REFERENCE_PERIOD: f64 = 2.0;
-
-/// Byte offset of the value of `key` in the `[reference]` table (or of the table, or 0): the
-/// reference's fields are plain numbers (its table is tagged by `kind`, which spans do not
-/// survive), so their place is found in the text.
-fn reference_field_offset(text: &str, key: &str) -> usize {
-    let Some(table) = text.find("[reference]") else {
-        return 0;
-    };
-    let mut next = table;
-    for line in text[table..].split_inclusive('\n') {
-        let start = next;
-        next += line.len();
-        if start == table {
-            continue; // the `[reference]` line itself
-        }
-        let trimmed = line.trim_start();
-        if trimmed.starts_with('[') {
-            break;
-        }
-        if let Some(value) = trimmed
-            .strip_prefix(key)
-            .and_then(|rest| rest.trim_start().strip_prefix('='))
-        {
-            return start + line.len() - value.trim_start().len();
-        }
-    }
-    table
-}
-
-/// Refuses a reference that is not finite, or a periodic one whose period is not finite and at
-/// least [`MIN_PERIODS_PER_REFERENCE_PERIOD`] control periods (of its fastest component, M4 for
-/// a tide), or whose amplitude or range is not finite and >= 0: such a reference makes every
-/// sample NaN (or aliased), and a run of it would gate nothing.
-fn check_reference(
-    r: &ReferenceSpec,
-    h: f64,
-    text: &str,
-    shown: &str,
-) -> Result<(), ScenarioError> {
-    let bad = |field: &str, expected: String, found: f64| {
-        let (line, col) = line_col(text, reference_field_offset(text, field));
-        Err(ScenarioError::Invalid {
-            path: shown.to_string(),
-            line,
-            col,
-            message: format!("field `{field}`: expected {expected}, found {found}"),
-        })
-    };
-    let finite = |field: &str, what: &str, x: f64| {
-        if x.is_finite() {
-            Ok(())
-        } else {
-            bad(field, format!("a finite {what}"), x)
-        }
-    };
-    let non_negative = |field: &str, what: &str, x: f64| {
-        if x.is_finite() && x >= 0.0 {
-            Ok(())
-        } else {
-            bad(field, format!("a finite {what} >= 0"), x)
-        }
-    };
-    // `fastest` is how many times faster than `period_s` the fastest component is (2 for M4).
-    let period = |x: f64, fastest: f64| {
-        let min = MIN_PERIODS_PER_REFERENCE_PERIOD * h * fastest;
-        if x.is_finite() && x >= min {
-            Ok(())
-        } else {
-            bad(
-                "period_s",
-                format!(
-                    "a finite period of at least {min} s ({MIN_PERIODS_PER_REFERENCE_PERIOD} control periods of {h} s{})",
-                    if fastest > 1.0 { " for its M4 half-period" } else { "" }
-                ),
-                x,
-            )
-        }
-    };
-    match *r {
-        ReferenceSpec::Sinusoid {
-            mean_cm,
-            amplitude_cm,
-            period_s,
-            phase_deg,
-        } => {
-            finite("mean_cm", "level in cm", mean_cm)?;
-            non_negative("amplitude_cm", "amplitude in cm", amplitude_cm)?;
-            period(period_s, 1.0)?;
-            finite("phase_deg", "phase in deg", phase_deg)?;
-        }
-        ReferenceSpec::Tide {
-            mean_cm,
-            range_cm,
-            period_s,
-            ratio_a4_a2,
-            psi_deg,
-        } => {
-            finite("mean_cm", "level in cm", mean_cm)?;
-            non_negative("range_cm", "range in cm", range_cm)?;
-            period(period_s, 2.0)?;
-            non_negative("ratio_a4_a2", "amplitude ratio", ratio_a4_a2)?;
-            finite("psi_deg", "phase in deg", psi_deg)?;
-        }
-        ReferenceSpec::Triangle {
-            mean_cm,
-            amplitude_cm,
-            period_s,
-        } => {
-            finite("mean_cm", "level in cm", mean_cm)?;
-            non_negative("amplitude_cm", "amplitude in cm", amplitude_cm)?;
-            period(period_s, 1.0)?;
-        }
-        ReferenceSpec::Constant { level_cm } => finite("level_cm", "level in cm", level_cm)?,
-        ReferenceSpec::Gauge {
-            start_h,
-            duration_h,
-            compression,
-            mean_cm,
-            range_cm,
-            ..
-        } => {
-            finite("start_h", "start in h", start_h)?;
-            finite("duration_h", "duration in h", duration_h)?;
-            finite("compression", "compression", compression)?;
-            finite("mean_cm", "level in cm", mean_cm)?;
-            non_negative("range_cm", "range in cm", range_cm)?;
-        }
-    }
-    Ok(())
-}
 
 /// The key of a `key = value` line that holds byte `offset`, if the offset is in its value.
 fn key_at(text: &str, offset: usize) -> Option<String> {

@@ -1,19 +1,21 @@
 //! Hostile input for every parser the bench reads: scenario files, model files, the emulator's
 //! record frames, recording CSVs (the report/replay reader and the diagnosis reader) and the wire
 //! decoder. Each target gets arbitrary bytes and structure-aware mutations of the shipped valid
-//! files (byte flips, truncation, duplicated and removed lines, huge numbers, NaN and infinities,
-//! very long strings, deep nesting). Every case must return `Ok` or a typed error (a panic fails
-//! the case), finish (the suite ends), and stay within an allocation budget measured by a
-//! thread-local counting allocator (a case that allocates more than [`ALLOC_BUDGET`] bytes above
-//! what it started with fails).
+//! files (byte flips, truncation, duplicated and removed lines, numbers at the tiny and huge ends
+//! of every range, NaN and infinities, zero and negatives, very long strings, deep nesting).
+//! Every case must return `Ok` or a typed error (a panic fails the case), finish (the suite
+//! ends), and stay within an allocation budget measured by a thread-local counting allocator (a
+//! case that allocates more than [`ALLOC_BUDGET`] bytes above what it started with fails). A
+//! scenario or model that is accepted must also run bounded (`bounded.rs`).
 //!
 //! Cases per target: `PROPTEST_CASES` (default [`DEFAULT_CASES`]). Each target prints how many
 //! executions it ran and the largest allocation peak it saw; docs/hostile-input.md lists them.
-//! Reproduce: `PROPTEST_CASES=20000 cargo test --release -p bench-rig --test hostile_input -- --nocapture`.
+//! Reproduce: `PROPTEST_CASES=20000 cargo test --release -p tidebench --test it hostile_input:: -- --nocapture`.
 
+use crate::bounded::{model_refused_or_bounded, scenario_refused_or_bounded};
 use bench_rig::scenario;
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRunner};
+use proptest::test_runner::{Config, FileFailurePersistence, TestRunner};
 use std::cell::Cell;
 use std::path::PathBuf;
 use testkit::repo;
@@ -61,8 +63,12 @@ const HOSTILE_NUMBERS: &[&str] = &[
     "1e300",
     "-1e300",
     "1e308",
+    "-1e308",
     "1.7976931348623157e308",
+    "1e-300",
+    "-1e-300",
     "5e-324",
+    "-5e-324",
     "nan",
     "-nan",
     "inf",
@@ -108,7 +114,7 @@ fn line_starts(b: &[u8]) -> Vec<usize> {
 }
 
 /// Byte ranges of numeric tokens (a digit not preceded by a letter, digit, `_` or `.`).
-fn numbers(b: &[u8]) -> Vec<(usize, usize)> {
+pub fn numbers(b: &[u8]) -> Vec<(usize, usize)> {
     let mut out = Vec::new();
     let mut i = 0;
     while i < b.len() {
@@ -213,9 +219,14 @@ fn hostile(seeds: Vec<Vec<u8>>) -> impl Strategy<Value = Vec<u8>> {
 /// prints executions, how many inputs the parser accepted (`body` returns true) and the largest
 /// allocation peak.
 fn hammer(target: &str, seeds: Vec<Vec<u8>>, body: impl Fn(&[u8]) -> bool) {
+    // A failing case is kept in hostile_input.proptest-regressions beside this file (committed)
+    // and tried first on every later run.
     let mut runner = TestRunner::new(Config {
         cases: cases(),
-        failure_persistence: None,
+        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource(
+            "proptest-regressions",
+        ))),
+        source_file: Some(file!()),
         ..Config::default()
     });
     let executed = Cell::new(0u64);
@@ -245,7 +256,8 @@ fn hammer(target: &str, seeds: Vec<Vec<u8>>, body: impl Fn(&[u8]) -> bool) {
     }
 }
 
-fn seed_files(dir: &str) -> Vec<(PathBuf, Vec<u8>)> {
+/// The `.toml` files of `dir` (sorted), with their bytes.
+pub fn seed_files(dir: &str) -> Vec<(PathBuf, Vec<u8>)> {
     let mut v: Vec<_> = std::fs::read_dir(repo().join(dir))
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -261,45 +273,22 @@ fn seed_files(dir: &str) -> Vec<(PathBuf, Vec<u8>)> {
 }
 
 #[test]
-fn hostile_scenario_files_get_an_error_never_a_panic_or_a_huge_allocation() {
+fn hostile_scenario_files_are_refused_or_run_bounded_never_a_panic_or_a_huge_allocation() {
     let seeds = seed_files("scenarios");
     // Parse relative to the scenarios directory, so a valid mutant finds its model and gauge.
     let path = repo().join("scenarios/fuzzed.toml");
     hammer(
         "scenario",
         seeds.into_iter().map(|s| s.1).collect(),
-        |input| {
-            let text = String::from_utf8_lossy(input);
-            let parsed = scenario::parse(&text, &path);
-            let ok = parsed.is_ok();
-            if let Ok(sc) = parsed {
-                // A scenario that validates must also prepare: build its plant, reference,
-                // controllers and initial state without panicking.
-                if let Ok(plant) = bench_rig::summary::plant_for(&sc, None) {
-                    let _ = bench_rig::run::prepare(&sc, &plant);
-                    let limits = bench_rig::run::limits_for(&sc, &plant);
-                    for c in &sc.file.controllers {
-                        let _ = bench_rig::laws::build_controller(c, limits);
-                    }
-                }
-            }
-            ok
-        },
+        |input| scenario_refused_or_bounded(&String::from_utf8_lossy(input), &path),
     );
 }
 
 #[test]
-fn hostile_model_files_get_an_error_never_a_panic_or_a_huge_allocation() {
+fn hostile_model_files_are_refused_or_run_bounded_never_a_panic_or_a_huge_allocation() {
     let seeds = seed_files("models");
     hammer("model", seeds.into_iter().map(|s| s.1).collect(), |input| {
-        let text = String::from_utf8_lossy(input);
-        match plant_emulator::parse_model(&text, "fuzzed.toml") {
-            Ok(plant) => {
-                let _ = plant.equilibrium(20.0, 1);
-                true
-            }
-            Err(_) => false,
-        }
+        model_refused_or_bounded(&String::from_utf8_lossy(input))
     });
 }
 

@@ -6,6 +6,7 @@
 static ALLOC: testkit::alloc::Counting = testkit::alloc::Counting;
 
 mod bad_input;
+mod bounded;
 mod cli;
 mod common;
 mod conceal_cli;
@@ -16,5 +17,6 @@ mod no_data_lost;
 mod no_pass_on_nothing;
 mod replay;
 mod saint_venant_loop;
+mod sane_values;
 mod sweep;
 mod tune;

@@ -302,3 +302,160 @@ fn uncertain_bounds_that_are_not_an_ordered_finite_pair_are_refused() {
         );
     }
 }
+
+/// Bug (issue 13): `max_substep_s`, `motor_substep_s` or `tick_s` of 1e-300 validated (each is
+/// positive), and the first step asked for 10^302 sub-steps: a run that ground on with no
+/// output. Each is now refused at load, at its own line, naming the field and the cap; a step
+/// just inside the cap still builds.
+#[test]
+fn a_sub_step_or_tick_of_1e_300_s_is_refused_at_load_naming_its_line_and_the_cap() {
+    for (from, to) in [
+        ("max_substep_s = 0.01 ", "max_substep_s = 1e-300 "),
+        ("motor_substep_s = 5e-5 ", "motor_substep_s = 1e-300 "),
+        ("tick_s = 0.001 ", "tick_s = 1e-300 "),
+    ] {
+        let text = variant(from, to);
+        let shown = reject(&text, K::InvalidValue);
+        let field = from.split(' ').next().unwrap();
+        let line = line_of(&text, to.trim());
+        assert!(
+            shown.starts_with(&format!("models/bad.toml:{line}:")),
+            "{shown}"
+        );
+        assert!(
+            shown.contains(&format!("field `{field}`")) && shown.contains("1e7 sub-steps"),
+            "{shown}"
+        );
+        // 60 s / 7e-6 s is 8.6e6 sub-steps: inside the cap.
+        let ok = variant(from, &format!("{field} = 7e-6 "));
+        assert!(parse_model(&ok, "models/ok.toml").is_ok(), "{field} = 7e-6");
+    }
+    assert_eq!(plant_emulator::bounds::MAX_SUBSTEPS_PER_STEP, 1e7);
+}
+
+/// A longest step of 1e308 s makes the default sub-steps too many as well: the error stands at
+/// `max_dt_s`, the value that asks for them.
+#[test]
+fn a_longest_step_of_1e308_s_is_refused_at_max_dt_s() {
+    let text =
+        variant("max_dt_s = 60.0 ", "max_dt_s = 1e308 ").replacen("max_substep_s = 0.01 ", "", 1);
+    let shown = reject(&text, K::InvalidValue);
+    let line = line_of(&text, "max_dt_s = 1e308");
+    assert!(
+        shown.starts_with(&format!("models/bad.toml:{line}:")) && shown.contains("`max_dt_s`"),
+        "{shown}"
+    );
+}
+
+/// A sensor delay longer than its preallocated history (2^20 - 2 sub-steps) was accepted and
+/// silently shortened (the oldest entry dropped); `delay_s = 1e308` is now refused, in the
+/// model file and through `with_sensor_delay` and scaling, and 10 000 s (inside at 0.01 s)
+/// still builds.
+#[test]
+fn a_sensor_delay_longer_than_its_history_holds_is_refused() {
+    let with_delay = |d: &str| {
+        variant(
+            "resolution_mm = 0.05",
+            &format!("resolution_mm = 0.05\ndelay_s = {d}"),
+        )
+    };
+    let text = with_delay("1e308");
+    let shown = reject(&text, K::InvalidValue);
+    let line = line_of(&text, "delay_s = 1e308");
+    assert!(
+        shown.starts_with(&format!("models/bad.toml:{line}:")) && shown.contains("`delay_s`"),
+        "{shown}"
+    );
+    assert!(parse_model(&with_delay("10000.0"), "models/ok.toml").is_ok());
+    let p = parse_model(NOMINAL, "nominal").unwrap();
+    let max = plant_emulator::bounds::max_delay_s(0.01);
+    assert!((max - 10485.74).abs() < 1e-6, "{max}");
+    assert_eq!(
+        p.with_sensor_delay("probe_inlet", 1e308)
+            .unwrap_err()
+            .kind(),
+        K::InvalidValue
+    );
+    assert!(p.with_sensor_delay("probe_inlet", max).is_ok());
+    let delayed = p.with_sensor_delay("probe_inlet", 1.0).unwrap();
+    assert_eq!(
+        delayed
+            .with_scaled_parameter("probe_inlet", "delay_s", 1e300)
+            .unwrap_err()
+            .kind(),
+        K::InvalidValue
+    );
+}
+
+/// A volume that starts above its own wall (`initial_level_m` over `max_level_m`) was built and
+/// reported out of range at its first step; now refused at load, and by scaling.
+#[test]
+fn an_initial_level_above_the_volumes_maximum_is_refused() {
+    let text = variant(
+        "max_level_m = 0.6 ",
+        "max_level_m = 0.6\ninitial_level_m = 0.7 ",
+    );
+    let shown = reject(&text, K::InvalidValue);
+    let line = line_of(&text, "initial_level_m = 0.7");
+    assert!(
+        shown.starts_with(&format!("models/bad.toml:{line}:"))
+            && shown.contains("`initial_level_m`")
+            && shown.contains("max_level_m"),
+        "{shown}"
+    );
+    let ok = variant(
+        "max_level_m = 0.6 ",
+        "max_level_m = 0.6\ninitial_level_m = 0.3 ",
+    );
+    let p = parse_model(&ok, "models/ok.toml").unwrap();
+    let volume = "sea"; // the first [[volume]], whose max_level_m the variant follows
+    assert!(p
+        .with_scaled_parameter(volume, "initial_level_m", 1.5)
+        .is_ok());
+    assert_eq!(
+        p.with_scaled_parameter(volume, "initial_level_m", 3.0)
+            .unwrap_err()
+            .kind(),
+        K::InvalidValue
+    );
+}
+
+/// The other end: a sub-step or tick of 1e308 s (longer than the longest step, `max_dt_s`)
+/// validated; a tick that long never let the pulse generator plan again. Refused, naming it.
+#[test]
+fn a_sub_step_or_tick_longer_than_the_longest_step_is_refused() {
+    for (from, to) in [
+        ("max_substep_s = 0.01 ", "max_substep_s = 1e308 "),
+        ("motor_substep_s = 5e-5 ", "motor_substep_s = 1e308 "),
+        ("tick_s = 0.001 ", "tick_s = 1e308 "),
+    ] {
+        let text = variant(from, to);
+        let shown = reject(&text, K::InvalidValue);
+        let field = from.split(' ').next().unwrap();
+        let line = line_of(&text, to.trim());
+        assert!(
+            shown.starts_with(&format!("models/bad.toml:{line}:"))
+                && shown.contains(&format!("field `{field}`"))
+                && shown.contains("at most max_dt_s = 60 s"),
+            "{shown}"
+        );
+    }
+}
+
+/// `max_travel_mm = 1e-300` is above `min_travel_mm = 0` in mm, but both ends round to step 0:
+/// a drive with no travel validated. Refused at `max_travel_mm`.
+#[test]
+fn an_end_stop_range_of_no_whole_step_is_refused() {
+    let from = NOMINAL
+        .lines()
+        .find(|l| l.starts_with("max_travel_mm"))
+        .unwrap();
+    let text = NOMINAL.replacen(from, "max_travel_mm = 1e-300", 1);
+    let shown = reject(&text, K::InvalidValue);
+    let line = line_of(&text, "max_travel_mm = 1e-300");
+    assert!(
+        shown.starts_with(&format!("models/bad.toml:{line}:"))
+            && shown.contains("at least one step above min_travel_mm"),
+        "{shown}"
+    );
+}
