@@ -6,6 +6,7 @@
 static ALLOC: testkit::alloc::Counting = testkit::alloc::Counting;
 
 mod bad_input;
+mod bounded;
 mod cli;
 mod common;
 mod conceal_cli;
@@ -18,5 +19,6 @@ mod no_pass_on_nothing;
 mod replay;
 mod replay_damaged;
 mod saint_venant_loop;
+mod sane_values;
 mod sweep;
 mod tune;
