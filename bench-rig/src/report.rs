@@ -46,6 +46,11 @@ pub fn write(
             if let Some(p) = c.paper_itse_cm2_s2 {
                 notes.push(format!("paper ITSE {p:.0} cm² s² (run length not stated in the paper)"));
             }
+            if let Some(n) = foreign_records(c.run.link.as_ref()) {
+                notes.push(format!(
+                    "refused {n} foreign frame(s) on the record key (not the run's plant, nonce or sequence): none was recorded or scored"
+                ));
+            }
             if let crate::run::Outcome::PlantUnhealthy { t_s, detail } | crate::run::Outcome::LinkFailed { t_s, detail } = &c.run.outcome {
                 notes.push(format!("stopped at t = {t_s} s: {detail}"));
             }
@@ -156,4 +161,9 @@ pub fn write_mcaps(
         out.push((c.run.name.clone(), stats));
     }
     Ok(out)
+}
+
+/// A run over a link that refused frames on its record key: how many (`link.foreign_records`).
+fn foreign_records(link: Option<&serde_json::Value>) -> Option<u64> {
+    link?.get("foreign_records")?.as_u64().filter(|n| *n > 0)
 }

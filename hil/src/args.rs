@@ -1,6 +1,7 @@
 //! The command-line options of the runs over Zenoh, shared by the `tidebench` CLI (which
 //! flattens them into its subcommands) and this crate's runner.
 
+use crate::auth::RunNonce;
 use bench_rig::scenario::{FidelitySpec, Scenario};
 use clap::ValueEnum;
 use std::path::PathBuf;
@@ -98,6 +99,16 @@ pub struct HilArgs {
     /// Zenoh only: how long to wait for each peer to appear.
     #[arg(long, default_value_t = 10.0)]
     pub startup_timeout_s: f64,
+    /// Zenoh only: the run's nonce, 16 hex digits; the bench takes only records that carry it
+    /// (docs/hil.md, "Who may write the record"). Default: a random one per run, passed to the
+    /// spawned plant. With `--plant external`, give the plant's own `--run-nonce`; without it
+    /// the bench takes the nonce of the plant's first row.
+    #[arg(long, value_parser = parse_run_nonce)]
+    pub run_nonce: Option<RunNonce>,
+}
+
+fn parse_run_nonce(s: &str) -> Result<RunNonce, String> {
+    RunNonce::parse(s).map_err(|e| e.to_string())
 }
 
 impl HilArgs {

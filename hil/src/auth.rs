@@ -143,6 +143,69 @@ impl Identity {
     }
 }
 
+/// The identity name the plant emulator publishes under (and the controller's default
+/// `--plant-id`).
+pub const PLANT_NAME: &str = "plant";
+
+/// A run's nonce: 64 random bits the bench makes for each run and hands to the plant it spawns
+/// (`tidebench-plant --run-nonce`). The plant carries it in every record frame's attachment
+/// ([`record_attachment`]), so the bench can tell its run's records from anyone else's. It is
+/// not a secret from a process that can subscribe to the record key (it reads the attachment);
+/// it is what a stranger who only writes, or a second rig's plant, does not have.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunNonce(pub u64);
+
+/// Why a `--run-nonce` value cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("run nonce `{0}`: expected exactly 16 hexadecimal digits")]
+pub struct BadNonce(pub String);
+
+impl RunNonce {
+    /// A fresh nonce from the operating system's random source.
+    pub fn random() -> RunNonce {
+        use rand::RngCore;
+        RunNonce(rand::rngs::OsRng.next_u64())
+    }
+
+    /// Reads exactly 16 hexadecimal digits (either case).
+    pub fn parse(s: &str) -> Result<RunNonce, BadNonce> {
+        if s.len() != 16 || !s.bytes().all(|c| c.is_ascii_hexdigit()) {
+            return Err(BadNonce(s.chars().take(40).collect()));
+        }
+        u64::from_str_radix(s, 16)
+            .map(RunNonce)
+            .map_err(|_| BadNonce(s.to_string()))
+    }
+}
+
+impl std::fmt::Display for RunNonce {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:016x}", self.0)
+    }
+}
+
+/// The attachment of a record frame: the sender's identity and its run's nonce,
+/// `tidebench-id/1 plant <name> run=<16 hex digits>`.
+pub fn record_attachment(plant: &Identity, run: RunNonce) -> Vec<u8> {
+    let mut a = plant.attachment();
+    a.extend_from_slice(format!(" run={run}").as_bytes());
+    a
+}
+
+/// Reads a record frame's attachment: the identity, and the run nonce when it carries one
+/// (a well-formed identity without ` run=...` gives `None`).
+pub fn parse_record_attachment(bytes: &[u8]) -> Result<(Identity, Option<RunNonce>), Refusal> {
+    const RUN: &[u8] = b" run=";
+    let split = bytes.windows(RUN.len()).rposition(|w| w == RUN);
+    let Some(at) = split else {
+        return Identity::parse(bytes).map(|id| (id, None));
+    };
+    let id = Identity::parse(&bytes[..at])?;
+    let hex = std::str::from_utf8(&bytes[at + RUN.len()..]).map_err(|_| Refusal::BadIdentity)?;
+    let run = RunNonce::parse(hex).map_err(|_| Refusal::BadIdentity)?;
+    Ok((id, Some(run)))
+}
+
 /// Admits samples from one configured identity; counts (and logs, rate-limited) the others.
 #[derive(Debug)]
 pub struct SenderFilter {
@@ -279,6 +342,48 @@ mod tests {
         assert!(Identity::new(Role::Controller, "a b").is_err());
         assert!(Identity::new(Role::Controller, &"a".repeat(65)).is_err());
         assert!(Identity::new(Role::Controller, "ipi_1.2-x").is_ok());
+    }
+
+    #[test]
+    fn a_record_attachment_reads_back_with_its_run_nonce() {
+        let plant = Identity::new(Role::Plant, PLANT_NAME).unwrap();
+        let run = RunNonce(0x0123_4567_89ab_cdef);
+        let a = record_attachment(&plant, run);
+        assert_eq!(a, b"tidebench-id/1 plant plant run=0123456789abcdef");
+        assert_eq!(parse_record_attachment(&a), Ok((plant.clone(), Some(run))));
+        assert_eq!(
+            parse_record_attachment(&plant.attachment()),
+            Ok((plant, None))
+        );
+        for bad in [
+            &b"tidebench-id/1 plant plant run="[..],
+            b"tidebench-id/1 plant plant run=0123",
+            b"tidebench-id/1 plant plant run=0123456789abcdeg",
+            b"tidebench-id/1 plant run=0123456789abcdef",
+            b"run=0123456789abcdef",
+        ] {
+            assert_eq!(
+                parse_record_attachment(bad),
+                Err(Refusal::BadIdentity),
+                "{bad:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn run_nonces_are_16_hex_digits_and_random() {
+        assert_eq!(RunNonce::parse("00000000000000ff"), Ok(RunNonce(255)));
+        assert_eq!(RunNonce::parse("FFFFFFFFFFFFFFFF"), Ok(RunNonce(u64::MAX)));
+        for bad in [
+            "",
+            "ff",
+            "+00000000000000f",
+            "0x000000000000ff",
+            "00000000000000ffa",
+        ] {
+            assert!(RunNonce::parse(bad).is_err(), "{bad}");
+        }
+        assert_ne!(RunNonce::random(), RunNonce::random());
     }
 
     proptest::proptest! {

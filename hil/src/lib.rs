@@ -9,7 +9,9 @@
 //! - [`config`]: the one default configuration (loopback only: multicast scouting and gossip
 //!   off, explicit `tcp/127.0.0.1` endpoints) and loading a user's Zenoh json5 file;
 //! - [`auth`]: the sender identity every control-path frame carries and the filter that admits
-//!   only the configured controller's commands;
+//!   only the configured controller's commands, and the run nonce record frames carry;
+//! - [`record_gate`]: the bench's check of every frame on the record key (the run's sender,
+//!   its nonce, the row sequence) before anything is recorded, scored or ends the run;
 //! - [`Keys`]: every key expression under one prefix;
 //! - [`open`], liveliness helpers ([`wait_for_token`]);
 //! - [`FrameIn`]: decoding wire frames from samples with counted, logged drops;
@@ -29,6 +31,7 @@ pub mod args;
 pub mod auth;
 pub mod config;
 pub mod latency;
+pub mod record_gate;
 pub mod runner;
 pub mod tune_link;
 pub mod watchdog;

@@ -12,7 +12,9 @@
 //! installs no signal handler, the nodes' watch is what ends them).
 
 use crate::args::{FidelityArg, HilArgs, LatencyArgs, ModeArg, Side};
+use crate::auth::{Identity, Role, RunNonce, PLANT_NAME};
 use crate::latency::{write_interval_log, LatencyHist};
+use crate::record_gate::{RecordFrame, RecordGate};
 use crate::{ChildGuard, Keys, MonoClock};
 use anyhow::{bail, Context, Result};
 use bench_rig::run::{ControllerRun, Outcome, Row, RowSink, RunError, Scoring};
@@ -109,7 +111,14 @@ fn run_one_inner(
     } else {
         spec.name.clone()
     };
+    let plant_id = Identity::new(Role::Plant, PLANT_NAME)?;
     let mut plant_child = None;
+    // This run's nonce: only records carrying it are the run's (crate::record_gate).
+    let gate = match (a.run_nonce, a.plant) {
+        (Some(run), _) => RecordGate::for_run(&keys.record, plant_id, run),
+        (None, Side::Spawned) => RecordGate::for_run(&keys.record, plant_id, RunNonce::random()),
+        (None, Side::External) => RecordGate::pin_first(&keys.record, plant_id),
+    };
     if a.plant == Side::Spawned {
         let mut args = vec![
             scenario.clone(),
@@ -124,6 +133,9 @@ fn run_one_inner(
             a.startup_timeout_s.to_string(),
             "--exit-with-bench".into(),
         ];
+        if let Some(run) = gate.run() {
+            args.extend(["--run-nonce".into(), run.to_string()]);
+        }
         if let Some(f) = fidelity {
             args.extend([
                 "--fidelity".into(),
@@ -194,84 +206,42 @@ fn run_one_inner(
 
     let realtime = matches!(a.mode, ModeArg::Realtime);
     let mut scoring = Scoring::create(sc, plant, &label, out_dir, realtime)?;
-    let (ns, nt) = (plant.sensors().len(), plant.truth_channels().len());
-    let mut sensors = vec![0.0; ns];
-    let mut truth = vec![0.0; nt];
-    let names: Vec<&'static str> = Vec::new();
-    let intern = |s: &str| -> &'static str {
-        names
-            .iter()
-            .copied()
-            .find(|n| *n == s)
-            .unwrap_or_else(|| Box::leak(s.to_string().into_boxed_str()))
-    };
+    let mut rin = RecordIn::new(plant, gate);
     let started = Instant::now();
     // Records stop when the plant stops; allow for the slowest command wait and a real-time run.
     let idle = Duration::from_secs_f64(a.startup_timeout_s.max(5.0) + 10.0);
-    let mut expected = 0u64;
-    let mut bad_records = 0u64;
     let h_s = *sc.file.scenario.control_period_s.get_ref();
     let total_periods = (a
         .duration_s
         .unwrap_or(*sc.file.scenario.duration_s.get_ref())
         / h_s)
         .round() as u64;
+    // Only the run's own rows push the deadline on: foreign frames cannot keep a run alive.
+    let mut deadline = Instant::now() + idle;
     let (outcome, link) = loop {
-        match records.recv_timeout(idle) {
-            Ok(Some(s)) => {
-                let b = s.payload().to_bytes();
-                if b.first() == Some(&record::END) && b.len() >= 2 {
-                    let v: serde_json::Value = serde_json::from_slice(&b[2..])
-                        .unwrap_or_else(|e| serde_json::json!({"error": e.to_string()}));
-                    let outcome: Outcome = serde_json::from_value(v["outcome"].clone()).unwrap_or(
-                        Outcome::LinkFailed {
-                            t_s: 0.0,
-                            detail: "unreadable end record".into(),
-                        },
-                    );
-                    break (outcome, Some(v["link"].clone()));
-                }
-                match record::decode_row(&b, &mut sensors, &mut truth, intern) {
-                    Ok(r) => {
-                        if r.k != expected {
-                            bad_records += 1;
-                            eprintln!("record {} arrived where {expected} was expected", r.k);
-                        }
-                        expected = r.k + 1;
-                        if r.k % 10 == 0 || expected == total_periods {
-                            progress(expected as usize, total_periods as usize);
-                        }
-                        scoring.row(&Row {
-                            k: r.k,
-                            t: r.t,
-                            reference: r.reference,
-                            y_cm: r.y_cm,
-                            out: r.out,
-                            sensors: &sensors,
-                            truth: &truth,
-                            health: r.health,
-                            at_end_stop: r.at_end_stop,
-                            fault_active: r.fault_active,
-                            fault_effect: r.fault_effect,
-                        })?;
-                    }
-                    Err(e) => {
-                        bad_records += 1;
-                        eprintln!("drop: record dropped: {e}");
+        match records.recv_deadline(deadline) {
+            Ok(Some(s)) => match rin.take(&s, &mut scoring)? {
+                Took::Nothing => {}
+                Took::Row(k) => {
+                    deadline = Instant::now() + idle;
+                    if k % 10 == 0 || k + 1 == total_periods {
+                        progress(k as usize + 1, total_periods as usize);
                     }
                 }
-            }
+                Took::End(outcome, link) => break (outcome, Some(link)),
+            },
             _ => {
+                let taken = rin.gate.next_k();
                 break (
                     Outcome::LinkFailed {
-                        t_s: expected as f64 * *sc.file.scenario.control_period_s.get_ref(),
+                        t_s: taken as f64 * h_s,
                         detail: format!(
-                            "no record from the plant for {} s after period {expected}",
+                            "no record from the plant for {} s after period {taken}",
                             idle.as_secs_f64()
                         ),
                     },
                     None,
-                )
+                );
             }
         }
     };
@@ -279,7 +249,24 @@ fn run_one_inner(
     drop(token);
     let mut link = link.unwrap_or(serde_json::json!({"transport": "zenoh"}));
     link["bench_wall_time_s"] = bench_wall.into();
-    link["bad_records"] = bad_records.into();
+    link["bad_records"] = rin.bad_records.into();
+    let foreign = rin.gate.counts();
+    link["foreign_records"] = foreign.total().into();
+    link["foreign_record_reasons"] = serde_json::to_value(foreign)?;
+    if foreign.total() > 0 {
+        // One write (the nodes share this stderr): the line stays whole.
+        let line = format!(
+            "tidebench: refused {} foreign frame(s) on {} ({} end record(s); no identity {}, not the plant {}, another run {}, out of sequence {}): none was recorded, scored or ended the run",
+            foreign.total(),
+            keys.record,
+            foreign.end_records,
+            foreign.unidentified,
+            foreign.not_the_plant,
+            foreign.other_run,
+            foreign.out_of_sequence
+        );
+        eprintln!("{line}");
+    }
     // The plant's own loop time is the run's wall time (the bench drains records alongside).
     let wall = link["loop_wall_time_s"].as_f64().unwrap_or(bench_wall);
     if let Some(c) = controller_child {
@@ -296,6 +283,123 @@ fn run_one_inner(
     }
     run.link = Some(link);
     Ok(run)
+}
+
+/// What one sample on the record key did.
+enum Took {
+    /// Nothing the run takes: a foreign frame (counted by the gate) or a bad record.
+    Nothing,
+    /// Row `k` was recorded and scored.
+    Row(u64),
+    /// The run's end record: its outcome and the plant's link statistics.
+    End(Outcome, serde_json::Value),
+}
+
+/// Health quantity names met so far, as the `&'static str` a [`Row`] wants: a handful in any
+/// run, and bounded ([`Names::MAX`]; later ones read as `unknown`), so frames cannot grow it.
+#[derive(Default)]
+struct Names(std::cell::RefCell<Vec<&'static str>>);
+
+impl Names {
+    const MAX: usize = 32;
+
+    fn intern(&self, s: &str) -> &'static str {
+        let mut names = self.0.borrow_mut();
+        if let Some(n) = names.iter().copied().find(|n| *n == s) {
+            return n;
+        }
+        if names.len() >= Names::MAX {
+            return "unknown";
+        }
+        let n: &'static str = Box::leak(s.to_string().into_boxed_str());
+        names.push(n);
+        n
+    }
+}
+
+/// The bench's side of the record key: the gate, the row buffers, the bad-record count.
+struct RecordIn {
+    gate: RecordGate,
+    sensors: Vec<f64>,
+    truth: Vec<f64>,
+    names: Names,
+    /// Frames from the run's sender that did not decode.
+    bad_records: u64,
+}
+
+impl RecordIn {
+    fn new(plant: &Plant, gate: RecordGate) -> RecordIn {
+        RecordIn {
+            gate,
+            sensors: vec![0.0; plant.sensors().len()],
+            truth: vec![0.0; plant.truth_channels().len()],
+            names: Names::default(),
+            bad_records: 0,
+        }
+    }
+
+    /// Checks `s` against the run (sender first, before its payload is read; then its place in
+    /// the sequence) and, if it is the run's next frame, records and scores it or ends the run.
+    fn take(&mut self, s: &zenoh::sample::Sample, scoring: &mut Scoring) -> Result<Took> {
+        let b = s.payload().to_bytes();
+        let attachment = s.attachment().map(|a| a.to_bytes());
+        let is_end = b.first() == Some(&record::END) && b.len() >= 2;
+        let Ok(run) = self.gate.sender(attachment.as_deref(), is_end) else {
+            return Ok(Took::Nothing);
+        };
+        if is_end {
+            return Ok(self.end(run, &b[2..]));
+        }
+        let RecordIn {
+            gate,
+            sensors,
+            truth,
+            names,
+            bad_records,
+        } = self;
+        let r = match record::decode_row(&b, sensors, truth, |n| names.intern(n)) {
+            Ok(r) => r,
+            Err(e) => {
+                *bad_records += 1;
+                eprintln!("drop: record dropped: {e}");
+                return Ok(Took::Nothing);
+            }
+        };
+        if gate.sequence(run, RecordFrame::Row { k: r.k }).is_err() {
+            return Ok(Took::Nothing);
+        }
+        scoring.row(&Row {
+            k: r.k,
+            t: r.t,
+            reference: r.reference,
+            y_cm: r.y_cm,
+            out: r.out,
+            sensors,
+            truth,
+            health: r.health,
+            at_end_stop: r.at_end_stop,
+            fault_active: r.fault_active,
+            fault_effect: r.fault_effect,
+        })?;
+        Ok(Took::Row(r.k))
+    }
+
+    /// An end record's JSON from the run's sender: the end of the run if it closes the rows
+    /// taken (its `rows`), otherwise refused.
+    fn end(&mut self, run: RunNonce, json: &[u8]) -> Took {
+        let v: serde_json::Value = serde_json::from_slice(json)
+            .unwrap_or_else(|e| serde_json::json!({"error": e.to_string()}));
+        let rows = v["rows"].as_u64();
+        if self.gate.sequence(run, RecordFrame::End { rows }).is_err() {
+            return Took::Nothing;
+        }
+        let outcome: Outcome =
+            serde_json::from_value(v["outcome"].clone()).unwrap_or(Outcome::LinkFailed {
+                t_s: 0.0,
+                detail: "unreadable end record".into(),
+            });
+        Took::End(outcome, v["link"].clone())
+    }
 }
 
 /// `tidebench latency`.

@@ -137,6 +137,11 @@ struct Args {
     /// Also write the plant's own recording (with a `watchdog` column) to this file.
     #[arg(long)]
     recording: Option<PathBuf>,
+    /// The run's nonce, 16 hex digits, carried in every record frame's attachment (the bench
+    /// that spawns the plant passes it and takes only records with it; hil::record_gate).
+    /// Default: a random one.
+    #[arg(long)]
+    run_nonce: Option<String>,
 }
 
 /// The real-time pacer: period k is due at `t0 + k h`; it sleeps until then and notes when the
@@ -536,11 +541,15 @@ impl ControllerLink for ZenohController<'_> {
     }
 }
 
-/// Publishes each period's record for the bench (reliable, blocking: records are never dropped).
-/// With `--recording`, each row also goes to the plant's own recording with the watchdog flag.
+/// Publishes each period's record for the bench (reliable, blocking: records are never dropped),
+/// each with the plant's identity and the run's nonce attached (hil::record_gate), and counts
+/// them for the end record. With `--recording`, each row also goes to the plant's own recording
+/// with the watchdog flag.
 struct RecordSink<'s> {
     publisher: Publisher<'s>,
+    attachment: Vec<u8>,
     buf: Vec<u8>,
+    rows: u64,
     recorder: Option<Recorder>,
     flag: Rc<Cell<u8>>,
 }
@@ -555,8 +564,11 @@ impl RowSink for RecordSink<'_> {
         record::encode_row(row, &mut self.buf);
         self.publisher
             .put(&self.buf[..])
+            .attachment(&self.attachment[..])
             .wait()
-            .map_err(|e| format!("record publish: {e}"))
+            .map_err(|e| format!("record publish: {e}"))?;
+        self.rows += 1;
+        Ok(())
     }
 }
 
@@ -586,6 +598,10 @@ fn run() -> Result<ExitCode> {
             .periods_with_duration(d)
             .map_err(|e| anyhow::anyhow!(e))?;
     }
+    let run_nonce = match &a.run_nonce {
+        Some(n) => hil::auth::RunNonce::parse(n).context("--run-nonce")?,
+        None => hil::auth::RunNonce::random(),
+    };
     anyhow::ensure!(
         a.watchdog_periods >= 1,
         "--watchdog-periods must be at least 1"
@@ -711,7 +727,8 @@ fn run() -> Result<ExitCode> {
             hil::auth::Role::Controller,
             &a.controller_id,
         )?),
-        identity: hil::auth::Identity::new(hil::auth::Role::Plant, "plant")?.attachment(),
+        identity: hil::auth::Identity::new(hil::auth::Role::Plant, hil::auth::PLANT_NAME)?
+            .attachment(),
         buf: [0; SensorSample::LEN],
         sea_index: find("probe_sea"),
         weir_index: find("weir_pot"),
@@ -746,7 +763,12 @@ fn run() -> Result<ExitCode> {
     let (ns, nt) = (plant.sensors().len(), plant.truth_channels().len());
     let mut sink = RecordSink {
         publisher: records,
+        attachment: hil::auth::record_attachment(
+            &hil::auth::Identity::new(hil::auth::Role::Plant, hil::auth::PLANT_NAME)?,
+            run_nonce,
+        ),
         buf: vec![0; record::len(ns, nt)],
+        rows: 0,
         recorder,
         flag,
     };
@@ -861,9 +883,10 @@ fn run() -> Result<ExitCode> {
     if let Some(f) = fault_counters {
         stats["fault_layer"] = f;
     }
-    let end_json = serde_json::json!({ "outcome": outcome, "link": stats });
+    let end_json = serde_json::json!({ "outcome": outcome, "link": stats, "rows": sink.rows });
     sink.publisher
         .put(record::encode_end(&end_json.to_string()))
+        .attachment(&sink.attachment[..])
         .wait()
         .map_err(hil::HilError::zenoh)
         .context("publishing the end record")?;
