@@ -55,6 +55,7 @@ struct Lab {
     router: TlsFiles,
     plant: TlsFiles,
     controller: TlsFiles,
+    bench: TlsFiles,
     intruder: TlsFiles,
     rogue_controller: TlsFiles,
 }
@@ -71,6 +72,7 @@ fn lab(tag: &str) -> Lab {
         router: issue(&dir, "router", "router", &lab_ca, &ca_file),
         plant: issue(&dir, "plant", "plant", &lab_ca, &ca_file),
         controller: issue(&dir, "controller", "controller", &lab_ca, &ca_file),
+        bench: issue(&dir, "bench", "bench", &lab_ca, &ca_file),
         intruder: issue(&dir, "intruder", "intruder", &lab_ca, &ca_file),
         // The controller's name, but not signed by the lab's CA.
         rogue_controller: issue(&dir, "rogue", "controller", &rogue, &ca_file),
@@ -237,6 +239,124 @@ fn only_the_controller_may_command_and_only_the_plant_may_send_samples() {
         "a sample from someone other than the plant reached the controller: {at_controller:?}"
     );
     drop((intruder, controller, plant2, plant, router));
+    let _ = std::fs::remove_dir_all(&lab.dir);
+}
+
+/// A frame on the record key as a forger writes it: the run "completed" (an end record) or a
+/// row-tagged frame, each naming who sent it and its number.
+fn record_frame(end: bool, who: &str, i: u64) -> Vec<u8> {
+    use bench_rig::transport::record;
+    let json = serde_json::json!({"outcome": {"status": "completed"}, "rows": i, "who": who});
+    if end {
+        record::encode_end(&json.to_string())
+    } else {
+        let mut b = vec![record::ROW, record::VERSION];
+        b.extend_from_slice(format!("{who} {i}").as_bytes());
+        b
+    }
+}
+
+#[test]
+fn only_the_plant_may_write_the_record() {
+    use hil::auth::{record_attachment, Identity, Role as IdRole, RunNonce, PLANT_NAME};
+    let lab = lab("record");
+    let keys = Keys::new("lab/rig3");
+    let port = hil::free_loopback_port().unwrap();
+    let who = subjects();
+    let router =
+        hil::open(tls_lab(Role::Listen, port, &lab.router, Some((&keys.prefix, &who))).unwrap())
+            .expect("router over TLS");
+    let bench = client(port, &lab.bench).expect("bench connects");
+    let plant = client(port, &lab.plant).expect("plant connects");
+    let forgers = [
+        (
+            "intruder",
+            client(port, &lab.intruder).expect("intruder connects"),
+        ),
+        (
+            "controller",
+            client(port, &lab.controller).expect("controller connects"),
+        ),
+        // A second bench session: a session's own puts reach its own subscribers unrouted.
+        (
+            "bench",
+            client(port, &lab.bench).expect("a second bench session connects"),
+        ),
+    ];
+    let at_bench = bench
+        .declare_subscriber(keys.record.clone())
+        .with(FifoChannel::new(4096))
+        .wait()
+        .unwrap();
+    // Every forgery carries the run's own attachment, as a loopback listener would copy it:
+    // the router refuses them for the certificate, not the attachment.
+    let theirs = record_attachment(
+        &Identity::new(IdRole::Plant, PLANT_NAME).unwrap(),
+        RunNonce(0x0123_4567_89ab_cdef),
+    );
+    let put = |s: &zenoh::Session, b: Vec<u8>| {
+        s.put(keys.record.clone(), b)
+            .attachment(&theirs[..])
+            .wait()
+            .unwrap()
+    };
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let mut open = false;
+    while !open {
+        assert!(
+            Instant::now() < deadline,
+            "the plant's records never arrived"
+        );
+        put(&plant, b"hello".to_vec());
+        std::thread::sleep(Duration::from_millis(50));
+        while let Ok(Some(_)) = at_bench.try_recv() {
+            open = true;
+        }
+    }
+    let n = 100;
+    for i in 0..n {
+        for (name, s) in &forgers {
+            put(s, record_frame(false, name, i));
+            put(s, record_frame(true, name, i));
+        }
+        if i % 10 == 0 {
+            put(&plant, record_frame(false, "plant", i));
+        }
+    }
+    put(&plant, record_frame(true, "plant", n));
+    let mut seen = drain(&at_bench, Duration::from_secs(10), |b| {
+        b.first() == Some(&bench_rig::transport::record::END)
+    });
+    seen.extend(drain(&at_bench, Duration::from_millis(500), |_| false));
+    let text: Vec<String> = seen
+        .iter()
+        .map(|b| String::from_utf8_lossy(b).into_owned())
+        .collect();
+    eprintln!(
+        "record frames at the bench: {} (the plant's 10 rows and its end); put by the intruder, \
+         the controller and a bench session: {} each, rows and end records",
+        text.len(),
+        2 * n
+    );
+    assert!(
+        text.iter().any(|t| t.contains("\"who\":\"plant\"")),
+        "the plant's end record did not arrive: {text:?}"
+    );
+    assert_eq!(
+        text.iter().filter(|t| t.contains("plant ")).count(),
+        10,
+        "{text:?}"
+    );
+    for (name, _) in &forgers {
+        let through: Vec<&String> = text.iter().filter(|t| t.contains(name)).collect();
+        assert!(
+            through.is_empty(),
+            "{} record frames from the {name}'s certificate reached the bench, the first: {:?}",
+            through.len(),
+            &through[..through.len().min(3)]
+        );
+    }
+    drop((forgers, plant, bench, router));
     let _ = std::fs::remove_dir_all(&lab.dir);
 }
 

@@ -8,5 +8,6 @@ mod hil_hostile;
 mod hil_orphans;
 mod hil_parity;
 mod hil_python;
+mod hil_record_forgery;
 mod hil_watchdog;
 mod tune_link;
