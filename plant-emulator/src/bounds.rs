@@ -5,8 +5,6 @@
 //! delayed plant is checked again ([`crate::Plant::with_scaled_parameter`],
 //! [`crate::Plant::with_sensor_delay`]).
 
-use crate::plant::Solver;
-
 /// The most sub-steps of one kind one step of `max_dt_s` may take: hydraulic RK4 sub-steps
 /// (`max_dt_s / max_substep_s`), motor RK4 sub-steps at full fidelity
 /// (`max_dt_s / motor_substep_s`) and pulse-generator ticks (`max_dt_s / tick_s`). The nominal
@@ -37,18 +35,31 @@ pub(crate) struct Count {
     pub count: f64,
 }
 
-/// The three sub-step counts of a step of the solver's `max_dt_s`, for a drive ticking every
-/// `tick_s`.
-pub(crate) fn counts(solver: &Solver, tick_s: f64) -> [Count; 3] {
+/// The solver's steps the counts are taken of \[s\] (the `[solver]` fields and the drive's
+/// tick; plain numbers, so that this module knows no plant type).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Steps {
+    /// `[solver] max_dt_s`.
+    pub max_dt_s: f64,
+    /// `[solver] max_substep_s`.
+    pub max_substep_s: f64,
+    /// `[solver] motor_substep_s`.
+    pub motor_substep_s: f64,
+    /// The pulse generator's `tick_s`.
+    pub tick_s: f64,
+}
+
+/// The three sub-step counts of a step of `max_dt_s`.
+pub(crate) fn counts(s: Steps) -> [Count; 3] {
     let c = |field, step_s: f64| Count {
         field,
         step_s,
-        count: solver.max_dt_s / step_s,
+        count: s.max_dt_s / step_s,
     };
     [
-        c("max_substep_s", solver.max_substep_s),
-        c("motor_substep_s", solver.motor_substep_s),
-        c("tick_s", tick_s),
+        c("max_substep_s", s.max_substep_s),
+        c("motor_substep_s", s.motor_substep_s),
+        c("tick_s", s.tick_s),
     ]
 }
 

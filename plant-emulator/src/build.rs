@@ -561,7 +561,7 @@ fn check_substeps(
         .drive
         .as_ref()
         .map(|d| &d.get_ref().pulse_generator.tick_s);
-    for c in crate::bounds::counts(solver, tick_s) {
+    for c in crate::bounds::counts(solver.steps(tick_s)) {
         if c.ok() {
             continue;
         }

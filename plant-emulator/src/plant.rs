@@ -77,6 +77,18 @@ pub(crate) struct Solver {
     pub max_dt_s: f64,
 }
 
+impl Solver {
+    /// The steps [`crate::bounds::counts`] counts, with the drive ticking every `tick_s`.
+    pub(crate) fn steps(&self, tick_s: f64) -> crate::bounds::Steps {
+        crate::bounds::Steps {
+            max_dt_s: self.max_dt_s,
+            max_substep_s: self.max_substep_s,
+            motor_substep_s: self.motor_substep_s,
+            tick_s,
+        }
+    }
+}
+
 /// The immutable assembled model.
 #[derive(Clone, Debug)]
 pub struct Plant {
@@ -240,7 +252,7 @@ impl Plant {
     /// [`Plant::max_dt_s`] takes: at most [`crate::bounds::MAX_SUBSTEPS_PER_STEP`] for every
     /// plant that loaded, so a step's work is bounded.
     pub fn max_substeps_per_step(&self) -> f64 {
-        crate::bounds::counts(&self.solver, self.drive.spec.tick_s)
+        crate::bounds::counts(self.solver.steps(self.drive.spec.tick_s))
             .iter()
             .map(|c| c.count)
             .fold(0.0, f64::max)
