@@ -85,21 +85,85 @@ pub fn decimate(x: &[f64], y: &[f64], max: usize) -> Vec<(f64, f64)> {
     out
 }
 
-fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+/// The largest magnitude an axis may reach: plotters draws a range of 1e200 and fails on one of
+/// 1e250 (and hangs on an infinite one); a run's figure beyond 1e100 of its unit shows a number
+/// gone wrong, not a measurement.
+pub const MAX_AXIS_ABS: f64 = 1e100;
+/// The finest span an axis may have relative to its magnitude (a few ulps of an f64).
+pub const MIN_AXIS_SPAN_REL: f64 = 1e-15;
+/// The smallest padding of an axis whose values are all equal (or almost).
+const MIN_PAD: f64 = 1e-12;
+
+/// The padded range of `vals` (finite values only; none: `0..1`), or, when no axis can show
+/// it, the bare extremes for the "out of range" panel.
+fn range(vals: impl Iterator<Item = f64>) -> Axis {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in vals {
         lo = lo.min(v);
         hi = hi.max(v);
     }
     if !lo.is_finite() || !hi.is_finite() {
-        return (0.0, 1.0);
+        return Ok((0.0, 1.0));
     }
-    if hi - lo < 1e-12 {
-        let d = if lo.abs() > 0.0 { 0.01 * lo.abs() } else { 1.0 };
-        return (lo - d, hi + d);
+    let (a, b) = if hi - lo < 1e-12 {
+        let d = if lo.abs() > 0.0 {
+            (0.01 * lo.abs()).max(MIN_PAD)
+        } else {
+            1.0
+        };
+        (lo - d, hi + d)
+    } else {
+        let pad = 0.05 * (hi - lo);
+        (lo - pad, hi + pad)
+    };
+    let magnitude = a.abs().max(b.abs());
+    let drawable = lo.abs().max(hi.abs()) <= MAX_AXIS_ABS && b - a >= MIN_AXIS_SPAN_REL * magnitude;
+    if drawable {
+        Ok((a, b))
+    } else {
+        Err((lo, hi))
     }
-    let pad = 0.05 * (hi - lo);
-    (lo - pad, hi + pad)
+}
+
+type Axis = Result<(f64, f64), (f64, f64)>;
+
+/// What the "out of range" panel says: each axis no figure can show, with its extremes.
+fn out_of_range_note(c: &Chart<'_>, x: Axis, y: Axis) -> String {
+    let say = |label: &str, r: Axis| {
+        r.err()
+            .map(|(lo, hi)| format!("{label} from {lo:.3e} to {hi:.3e}"))
+    };
+    let parts: Vec<String> = [say(c.x_label, x), say(c.y_label, y)]
+        .into_iter()
+        .flatten()
+        .collect();
+    format!("out of range: {}", parts.join(", "))
+}
+
+fn draw_note<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    c: &Chart<'_>,
+    note: &str,
+) -> Result<(), String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let root = root.titled(c.title, ("sans-serif", 20)).map_err(e)?;
+    let (w, h) = root.dim_in_pixel();
+    root.draw(&Rectangle::new(
+        [(8, 8), (w as i32 - 8, h as i32 - 8)],
+        RGBColor(214, 39, 40).stroke_width(2),
+    ))
+    .map_err(e)?;
+    let style = TextStyle::from(("sans-serif", 16).into_font()).pos(
+        plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Center,
+        ),
+    );
+    root.draw_text(note, &style, (w as i32 / 2, h as i32 / 2))
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
 }
 
 fn draw<DB: DrawingBackend>(
@@ -108,9 +172,12 @@ fn draw<DB: DrawingBackend>(
     data: &[Vec<(f64, f64)>],
 ) -> Result<(), String> {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let x = range(data.iter().flatten().map(|p| p.0));
+    let y = range(data.iter().flatten().map(|p| p.1));
+    let (Ok((x0, x1)), Ok((y0, y1))) = (x, y) else {
+        return draw_note(root, c, &out_of_range_note(c, x, y));
+    };
     root.fill(&WHITE).map_err(e)?;
-    let (x0, x1) = range(data.iter().flatten().map(|p| p.0));
-    let (y0, y1) = range(data.iter().flatten().map(|p| p.1));
     let mut chart = ChartBuilder::on(&root)
         .caption(c.title, ("sans-serif", 20))
         .margin(12)
@@ -189,6 +256,56 @@ mod tests {
         assert!(d.len() <= 1000);
         assert!(d.iter().any(|p| p.1 == 9.0) && d.iter().any(|p| p.1 == -9.0));
         assert!(d.windows(2).all(|w| w[0].0 < w[1].0), "time order kept");
+    }
+
+    /// Renders one series in a thread; None when it has not finished after 60 s (a hang).
+    fn render_within_a_minute(y: [f64; 2], tag: &str) -> Option<String> {
+        let stem =
+            std::env::temp_dir().join(format!("tidebench-chart-{}-{tag}", std::process::id()));
+        let (tx, rx) = std::sync::mpsc::channel();
+        let s = stem.clone();
+        std::thread::spawn(move || {
+            let x = [0.0, 1.0];
+            let c = Chart {
+                title: "level",
+                x_label: "t [min]",
+                y_label: "level [cm]",
+                series: vec![Series {
+                    name: "y",
+                    x: &x,
+                    y: &y,
+                    points: false,
+                }],
+            };
+            let _ = tx.send(render(&c, &s).map_err(|e| e.to_string()));
+        });
+        let r = rx.recv_timeout(std::time::Duration::from_secs(60)).ok()?;
+        let (svg, png) = r.expect("renders");
+        assert!(png.is_file());
+        Some(std::fs::read_to_string(svg).unwrap())
+    }
+
+    #[test]
+    fn an_infinite_or_absurd_axis_is_drawn_as_an_out_of_range_panel_not_hung_on() {
+        // the instrument: an ordinary chart has an axis and no such note
+        let ok = render_within_a_minute([33.0, 34.0], "ok").expect("an ordinary chart draws");
+        assert!(!ok.contains("out of range"));
+        for (tag, y) in [
+            ("inf", [-1e308, 1e308]),
+            ("1e250", [0.0, 1e250]),
+            ("tiny", [1e300, 1e300 * (1.0 + 1e-15)]),
+        ] {
+            let svg = render_within_a_minute(y, tag).unwrap_or_else(|| panic!("{tag}: hung"));
+            assert!(
+                svg.contains("out of range: level [cm] from"),
+                "{tag}: {svg}"
+            );
+        }
+        // what a figure can show stays a figure: a flat line near zero, a span of 1e100
+        for (tag, y) in [("near-zero", [-1e-300, 1e-300]), ("1e100", [-1e100, 1e100])] {
+            let svg = render_within_a_minute(y, tag).unwrap_or_else(|| panic!("{tag}: hung"));
+            assert!(!svg.contains("out of range"), "{tag}");
+        }
     }
 
     #[test]

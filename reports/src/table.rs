@@ -17,6 +17,18 @@ pub struct Row<'a> {
     pub verdict: &'a str,
 }
 
+/// From this magnitude on a cell is written in exponent form (`1.000e308`, not 309 digits).
+pub const EXPONENT_FROM: f64 = 1e9;
+
+/// `x` with `decimals` decimals, or in exponent form from [`EXPONENT_FROM`] on.
+fn num(x: f64, decimals: usize) -> String {
+    if x.is_finite() && x.abs() >= EXPONENT_FROM {
+        format!("{x:.3e}")
+    } else {
+        format!("{x:.decimals$}")
+    }
+}
+
 /// Renders the rows as a plain-text table with a units line.
 pub fn render(title: &str, rows: &[Row<'_>]) -> String {
     let mut s = String::new();
@@ -47,19 +59,19 @@ pub fn render(title: &str, rows: &[Row<'_>]) -> String {
         let m = r.metrics;
         cells.push(vec![
             r.controller.to_string(),
-            format!("{:.1}", m.itse_cm2_s2),
+            num(m.itse_cm2_s2, 1),
             r.paper_itse_cm2_s2
-                .map(|p| format!("{p:.0}"))
+                .map(|p| num(p, 0))
                 .unwrap_or_else(|| "-".into()),
-            format!("{:.4}", m.ise_cm2_s),
-            format!("{:.3}", m.iae_cm_s),
-            format!("{:.1}", m.itae_cm_s2),
-            format!("{:.4}", m.rms_error_cm),
-            format!("{:.4}", m.max_abs_error_cm),
-            format!("{:.4}", m.max_abs_error_after_transient_cm),
-            format!("{:.0}", m.tv_u_steps),
+            num(m.ise_cm2_s, 4),
+            num(m.iae_cm_s, 3),
+            num(m.itae_cm_s2, 1),
+            num(m.rms_error_cm, 4),
+            num(m.max_abs_error_cm, 4),
+            num(m.max_abs_error_after_transient_cm, 4),
+            num(m.tv_u_steps, 0),
             format!("{}", m.reversals),
-            format!("{:.0}", r.real_time_factor),
+            num(r.real_time_factor, 0),
             r.verdict.to_string(),
         ]);
     }
@@ -93,6 +105,14 @@ mod tests {
     use super::*;
     use crate::MetricsAccumulator;
     use wire::{Seconds, Steps};
+
+    #[test]
+    fn a_huge_metric_is_one_short_cell_in_exponent_form() {
+        assert_eq!(num(1e308, 4), "1.000e308");
+        assert_eq!(num(-2.5e12, 1), "-2.500e12");
+        assert_eq!(num(123.456, 1), "123.5");
+        assert_eq!(num(f64::INFINITY, 1), "inf");
+    }
 
     #[test]
     fn table_has_one_line_per_row_plus_header_units_rule_and_title() {
