@@ -22,8 +22,10 @@
 //! `# end rows=<n> last_t_s=<t> digest=<hex>`; a file without it was cut short, and
 //! [`readback::check`] says where ("truncated after row N at t=... s"). A write error (disk full,
 //! a vanished disk) stops the run cleanly: [`Recorder::row`] returns the writer's own error, and
-//! what was written before stays in the file.
+//! what was written before stays in the file. A folder reused after a killed run keeps that
+//! run's files: [`partial::keep_aside`] moves them into `partial-<stamp>/` first.
 
+pub mod partial;
 pub mod readback;
 
 use crate::row::Row;

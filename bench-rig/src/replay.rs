@@ -101,12 +101,14 @@ fn apply_set(spec: &mut ControllerSpec, field: &str, value: f64) -> Result<(), R
 
 /// Replays the recording at `recording`. `scenario_override` replaces the scenario path of the
 /// summary (for a recording moved elsewhere); `sets` change gains; a command differing from the
-/// recorded one by more than `tolerance_steps` is a divergence.
+/// recorded one by more than `tolerance_steps` is a divergence. A long recording's read reports
+/// its progress to `progress`.
 pub fn replay(
     recording: &Path,
     scenario_override: Option<&Path>,
     sets: &[(String, f64)],
     tolerance_steps: i64,
+    progress: &mut dyn FnMut(intake::Progress),
 ) -> Result<ReplayReport, ReplayError> {
     let input = |m: String| ReplayError::Input(m);
     let dir = recording.parent().unwrap_or_else(|| Path::new("."));
@@ -115,7 +117,7 @@ pub fn replay(
         .and_then(|f| f.to_str())
         .ok_or_else(|| input(format!("{}: not a file name", recording.display())))?;
     let summary_path = dir.join("summary.json");
-    let summary: serde_json::Value = std::fs::read_to_string(&summary_path)
+    let summary: serde_json::Value = intake::read_to_string(&summary_path, intake::RUN_JSON)
         .map_err(|e| {
             input(format!(
                 "{}: {e} (a replay needs the run's summary.json beside the recording)",
@@ -167,7 +169,7 @@ pub fn replay(
     let plant = plant_for(&sc, None).map_err(|e| input(e.to_string()))?;
     let p = prepare(&sc, &plant).map_err(|e| input(e.to_string()))?;
     let mut ctrl = build_controller(&spec, p.limits).map_err(input)?;
-    let cols = Columns::read(recording).map_err(|e| input(e.to_string()))?;
+    let cols = Columns::read_with(recording, progress).map_err(|e| input(e.to_string()))?;
     let col = |n: &str| {
         cols.get(n)
             .ok_or_else(|| input(format!("{}: no column `{n}`", recording.display())))

@@ -1,29 +1,182 @@
-//! Where a command writes when it is not told: a fresh folder under `reports/runs/` named for
-//! the scenario and the UTC time (the CLI, not the library, reads the wall clock); and the
-//! progress bar.
+//! Where a command writes: the output folder it is told, or a fresh one under `reports/runs/`
+//! named for the scenario and the UTC time (the CLI, not the library, reads the wall clock);
+//! held by one writer at a time; and the progress lines.
+//!
+//! One writer per folder: [`claim`] creates the folder and takes an OS advisory lock (flock, via
+//! `fs4`) on its [`LOCK_FILE`], with this process's pid written inside; a second command writing
+//! there is refused (exit 2, naming the folder and the pid) while the first runs. The lock ends
+//! with the process however it ends (a SIGKILLed run leaves no lock behind, only the file). A run
+//! that did not finish in the folder (a killed run's recordings) is moved aside into
+//! `partial-<stamp>/` ([`bench_rig::recording::partial`]) with a line on stderr, never
+//! overwritten. A command whose output is one file (`tune`, `conceal`) locks that file
+//! ([`claim_file`]).
 
+use crate::error::CliError;
+use fs4::{FileExt, TryLockError};
+use std::io::{Seek, Write};
 use std::path::{Path, PathBuf};
 
-/// `out`, or a fresh `reports/runs/<name>-<UTC time>` under the current folder.
-pub fn dir_or_default(out: Option<PathBuf>, name: &str) -> PathBuf {
-    out.unwrap_or_else(|| default_out_dir(Path::new("."), name))
+/// The lock file in every output folder (it stays after the run; the lock does not).
+pub const LOCK_FILE: &str = ".tidebench-lock";
+
+/// An output folder this process holds until the value is dropped.
+pub struct OutDir {
+    path: PathBuf,
+    _lock: std::fs::File,
 }
 
-/// A fresh output folder under `reports/runs/`: `<scenario>-<UTC timestamp>[-n]`.
-pub fn default_out_dir(root: &Path, scenario: &str) -> PathBuf {
-    let secs = std::time::SystemTime::now()
+impl OutDir {
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+/// `out`, or a fresh `reports/runs/<name>-<UTC time>` under the current folder: created, locked
+/// and cleared of a run that did not finish (see the module doc).
+pub fn claim(out: Option<PathBuf>, name: &str) -> Result<OutDir, CliError> {
+    let path = match out {
+        Some(p) => p,
+        None => fresh_dir(Path::new("."), name)?,
+    };
+    claim_dir(path)
+}
+
+/// [`claim`] of the folder `path`.
+pub fn claim_dir(path: PathBuf) -> Result<OutDir, CliError> {
+    std::fs::create_dir_all(&path)
+        .map_err(|e| CliError::io(&path, format!("cannot create the output folder: {e}")))?;
+    let lock = lock(&path.join(LOCK_FILE), &path, "output folder")?;
+    let stamp = utc_stamp(now_s());
+    let kept = bench_rig::recording::partial::keep_aside(&path, &stamp)
+        .map_err(|e| CliError::io(&path, format!("cannot move a partial run aside: {e}")))?;
+    if let Some(k) = kept {
+        eprintln!(
+            "tidebench: {} held a run that did not finish ({}): moved its {} files to {}/",
+            path.display(),
+            k.why,
+            k.files.len(),
+            k.to.display()
+        );
+    }
+    Ok(OutDir { path, _lock: lock })
+}
+
+/// Opens `file` (created if need be) and locks it; `what` at `shown` names it when it is in use.
+fn lock(file: &Path, shown: &Path, what: &str) -> Result<std::fs::File, CliError> {
+    let mut f = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(file)
+        .map_err(|e| {
+            let whose = if file == shown {
+                ""
+            } else {
+                " (its lock file)"
+            };
+            CliError::io(
+                file,
+                format!("cannot write a file in the {what}{whose}: {e}"),
+            )
+        })?;
+    match FileExt::try_lock(&f) {
+        Ok(()) => {}
+        Err(TryLockError::WouldBlock) => {
+            let pid = std::fs::read_to_string(file)
+                .ok()
+                .and_then(|t| t.trim().parse::<u32>().ok())
+                .map(|p| format!(" (pid {p})"))
+                .unwrap_or_default();
+            return Err(CliError::Input(format!(
+                "{}: the {what} is in use by another tidebench{pid}; wait for it to end or \
+                 write elsewhere",
+                shown.display()
+            )));
+        }
+        Err(TryLockError::Error(e)) => {
+            return Err(CliError::io(file, format!("cannot lock: {e}")));
+        }
+    }
+    if file != shown {
+        // the folder's lock file holds the pid of its holder; a locked output file is the output
+        let _ = f.set_len(0);
+        let _ = writeln!(f, "{}", std::process::id());
+        let _ = f.flush();
+    }
+    Ok(f)
+}
+
+/// An output file this process holds until dropped; [`OutFile::write`] replaces its content.
+/// Made by [`claim_file`]; a file it created and never wrote is removed when it is dropped.
+pub struct OutFile {
+    path: PathBuf,
+    file: std::fs::File,
+    created: bool,
+    written: bool,
+}
+
+/// Opens and locks the output file `path` (its content stays until [`OutFile::write`]); a
+/// second command writing the same file is refused while this one holds it (exit 2).
+pub fn claim_file(path: &Path) -> Result<OutFile, CliError> {
+    let created = !path.exists();
+    let file = lock(path, path, "output file")?;
+    Ok(OutFile {
+        path: path.to_path_buf(),
+        file,
+        created,
+        written: false,
+    })
+}
+
+impl OutFile {
+    /// Replaces the file's content with `bytes`, flushed to disk.
+    pub fn write(&mut self, bytes: &[u8]) -> Result<(), CliError> {
+        let io = |e: std::io::Error| CliError::io(&self.path, e);
+        self.file.set_len(0).map_err(io)?;
+        self.file.rewind().map_err(io)?;
+        self.file.write_all(bytes).map_err(io)?;
+        self.file.sync_all().map_err(io)?;
+        self.written = true;
+        Ok(())
+    }
+}
+
+impl Drop for OutFile {
+    fn drop(&mut self) {
+        if self.created && !self.written {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+fn now_s() -> u64 {
+    std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())
-        .unwrap_or(0);
-    let stamp = utc_stamp(secs);
+        .unwrap_or(0)
+}
+
+/// A fresh output folder under `reports/runs/`, `<scenario>-<UTC timestamp>[-n]`, created here
+/// (so two commands started in the same second get two folders).
+pub fn fresh_dir(root: &Path, scenario: &str) -> Result<PathBuf, CliError> {
+    let stamp = utc_stamp(now_s());
     let base = root.join("reports").join("runs");
-    let mut dir = base.join(format!("{}-{stamp}", bench_rig::run::slug(scenario)));
+    std::fs::create_dir_all(&base).map_err(|e| CliError::io(&base, e))?;
+    let slug = bench_rig::run::slug(scenario);
+    let mut dir = base.join(format!("{slug}-{stamp}"));
     let mut n = 1;
-    while dir.exists() {
-        n += 1;
-        dir = base.join(format!("{}-{stamp}-{n}", bench_rig::run::slug(scenario)));
+    loop {
+        match std::fs::create_dir(&dir) {
+            Ok(()) => return Ok(dir),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                n += 1;
+                dir = base.join(format!("{slug}-{stamp}-{n}"));
+            }
+            Err(e) => return Err(CliError::io(&dir, e)),
+        }
     }
-    dir
 }
 
 /// `YYYYmmddTHHMMSSZ` from seconds since the Unix epoch (proleptic Gregorian calendar).
@@ -46,6 +199,23 @@ pub fn utc_stamp(secs: u64) -> String {
         rem % 3600 / 60,
         rem % 60
     )
+}
+
+/// A line on stderr for a long read (`intake` calls it every `PROGRESS_EVERY_BYTES`).
+pub fn reading(path: &Path, p: intake::Progress) {
+    const MIB: f64 = (1u64 << 20) as f64;
+    let done = p.done_bytes as f64 / MIB;
+    match p.total_bytes {
+        Some(t) if p.done_bytes >= t => {
+            eprintln!("reading {}: {done:.0} MiB, done", path.display())
+        }
+        Some(t) => eprintln!(
+            "reading {}: {done:.0} of {:.0} MiB",
+            path.display(),
+            t as f64 / MIB
+        ),
+        None => eprintln!("reading {}: {done:.0} MiB", path.display()),
+    }
 }
 
 /// A progress bar on stderr when it is a terminal; nothing otherwise.

@@ -60,6 +60,8 @@ pub struct Request {
     pub test_columns: Option<String>,
     /// Recording holding the test experiment, when it is not `recording`.
     pub test_recording: Option<PathBuf>,
+    /// Told how far the read of a long recording got (the CLI prints a line); none: silent.
+    pub read_progress: Option<fn(&std::path::Path, intake::Progress)>,
 }
 
 impl Request {
@@ -74,12 +76,23 @@ impl Request {
             sample_time_s: None,
             test_columns: None,
             test_recording: None,
+            read_progress: None,
         }
     }
 }
 
-fn read(path: &std::path::Path) -> Result<String, DiagnoseError> {
-    std::fs::read_to_string(path).map_err(|e| DiagnoseError::Io {
+/// The text of a model file or (with `progress`) a recording, within its [`intake`] cap.
+fn read(
+    path: &std::path::Path,
+    cap: intake::Cap,
+    progress: Option<fn(&std::path::Path, intake::Progress)>,
+) -> Result<String, DiagnoseError> {
+    let mut tell = |p| {
+        if let Some(f) = progress {
+            f(path, p)
+        }
+    };
+    intake::read_to_string_with(path, cap, &mut tell).map_err(|e| DiagnoseError::Io {
         path: path.display().to_string(),
         detail: e.to_string(),
     })
@@ -104,7 +117,7 @@ fn experiments(
     required: usize,
 ) -> Result<Vec<Experiment>, DiagnoseError> {
     let path = req.recording.display().to_string();
-    let text = read(&req.recording)?;
+    let text = read(&req.recording, intake::RECORDING, req.read_progress)?;
     let mut specs = vec![(req.columns.clone(), true)];
     if let Some(h) = &req.holdout_columns {
         specs.push((h.clone(), false));
@@ -180,7 +193,7 @@ fn experiments(
 /// Diagnose a recording against a model: see the crate doc. Never panics on bad input.
 pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
     let mpath = request.model.display().to_string();
-    let text = read(&request.model)?;
+    let text = read(&request.model, intake::MODEL, None)?;
     let v: toml::Value = toml::from_str(&text).map_err(|e| DiagnoseError::Model {
         path: mpath.clone(),
         detail: e.to_string(),

@@ -65,7 +65,7 @@ pub use wire::{Seconds, Steps};
 /// Read a model file and build the plant. Errors name the path.
 pub fn load_model(path: &std::path::Path) -> Result<Plant, ModelError> {
     let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| {
+    let text = intake::read_to_string(path, intake::MODEL).map_err(|e| {
         ModelError::new(
             ModelErrorKind::Io,
             &origin,

@@ -81,12 +81,23 @@ impl Columns {
         Ok(Columns { names, data, index })
     }
 
-    /// Reads a CSV file.
+    /// Reads a CSV file of at most [`intake::RECORDING`] bytes.
     pub fn read(path: &Path) -> Result<Columns, ColumnsError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ColumnsError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
+        Self::read_with(path, &mut |_| {})
+    }
+
+    /// [`Columns::read`], reporting the read's progress (a long recording) to `progress`.
+    pub fn read_with(
+        path: &Path,
+        progress: &mut dyn FnMut(intake::Progress),
+    ) -> Result<Columns, ColumnsError> {
+        let text =
+            intake::read_to_string_with(path, intake::RECORDING, progress).map_err(|source| {
+                ColumnsError::Io {
+                    path: path.display().to_string(),
+                    source,
+                }
+            })?;
         Self::parse(&text, &path.display().to_string())
     }
 

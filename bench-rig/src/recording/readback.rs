@@ -96,7 +96,7 @@ pub enum ReadbackError {
 
 /// Reads the recording at `path` and says how it ends; see the module doc.
 pub fn check(path: &Path) -> Result<Ending, ReadbackError> {
-    let bytes = std::fs::read(path).map_err(|source| ReadbackError::Io {
+    let bytes = intake::read(path, intake::RECORDING).map_err(|source| ReadbackError::Io {
         path: path.display().to_string(),
         source,
     })?;

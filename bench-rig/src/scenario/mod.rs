@@ -647,10 +647,11 @@ pub const MAX_SWEEP_RUNS: u64 = 100_000;
 
 /// Reads, parses and validates a scenario file.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+    let text =
+        intake::read_to_string(path, intake::SCENARIO).map_err(|source| ScenarioError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
     parse(&text, path)
 }
 
@@ -692,7 +693,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
         })?;
     }
     let model_path = base.join(file.scenario.model.get_ref());
-    let model_text = std::fs::read_to_string(&model_path).map_err(|e| {
+    let model_text = intake::read_to_string(&model_path, intake::MODEL).map_err(|e| {
         let (line, col) = line_col(text, file.scenario.model.span().start);
         ScenarioError::Invalid {
             path: shown.clone(),

@@ -31,16 +31,18 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
     let mut failed = Vec::new();
     let mut cases = Vec::new();
     let mut with_faults = Vec::new();
+    let suite = out::claim(a.out.clone(), "check")?;
     for p in &a.scenarios {
         let sc = load::scenario(Some(p))?;
         let slug = bench_rig::run::slug(&sc.file.scenario.name);
-        let dir = match &a.out {
-            Some(o) => o.join(&slug),
-            None => out::dir_or_default(None, &sc.file.scenario.name),
+        let held = match &a.out {
+            Some(o) => out::claim_dir(o.join(&slug))?,
+            None => out::claim(None, &sc.file.scenario.name)?,
         };
-        let s = summary::run_scenario_with(&sc, &dir, fidelity, None, &mut load::timed_run)?;
+        let dir = held.path();
+        let s = summary::run_scenario_with(&sc, dir, fidelity, None, &mut load::timed_run)?;
         print!("{}", summary::table(&s));
-        publish::publish(&sc, &s, &dir, fidelity)?;
+        publish::publish(&sc, &s, dir, fidelity)?;
         failed.extend(summary::failures(&s));
         let href = match &a.out {
             Some(_) => format!("{slug}/report.html"),
@@ -51,8 +53,7 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
             with_faults.push(s);
         }
     }
-    let suite_dir = out::dir_or_default(a.out.clone(), "check");
-    std::fs::create_dir_all(&suite_dir).map_err(|e| CliError::io(&suite_dir, e))?;
+    let suite_dir = suite.path();
     let index = suite_dir.join("index.html");
     let junit = suite_dir.join("junit.xml");
     if let Some(path) = &a.faults_table {
@@ -67,7 +68,7 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
         reports::suite::index_html("tidebench check", &cases),
     )
     .and_then(|_| std::fs::write(&junit, reports::suite::junit_xml("tidebench check", &cases)))
-    .map_err(|e| CliError::io(&suite_dir, e))?;
+    .map_err(|e| CliError::io(suite_dir, e))?;
     println!("check: wrote {} and {}", index.display(), junit.display());
     if failed.is_empty() {
         println!(

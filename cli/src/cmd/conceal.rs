@@ -70,11 +70,8 @@ fn list_suites(duration_s: f64) {
 }
 
 fn read_text(p: &std::path::Path) -> Result<String, CliError> {
-    std::fs::read_to_string(p).map_err(|e| CliError::Input(format!("{}: {e}", p.display())))
-}
-
-fn write_recording(out: &std::path::Path, csv: &str) -> Result<(), CliError> {
-    std::fs::write(out, csv).map_err(|e| CliError::io(out, e))
+    intake::read_to_string(p, intake::MODEL)
+        .map_err(|e| CliError::Input(format!("{}: {e}", p.display())))
 }
 
 /// Writes the recording of the chosen case (or lists the cases).
@@ -115,13 +112,14 @@ fn conceal_own(a: &ConcealArgs) -> Result<(), CliError> {
     if let Some(s) = a.seed {
         case.seed = s;
     }
+    let mut held = crate::out::claim_file(&a.out)?;
     let model = a
         .model
         .clone()
         .unwrap_or_else(|| PathBuf::from("models/padova-flume.toml"));
     let text = read_text(&model)?;
     let rec = bench_rig::conceal::own::generate(&text, &case).map_err(CliError::input)?;
-    write_recording(&a.out, &rec.to_csv())?;
+    held.write(rec.to_csv().as_bytes())?;
     println!(
         "wrote {} ({} rows, case `{}`, seed {}); diagnose it with:\n  tidebench diagnose --model {} --recording {} --columns '{FLUME_COLUMNS}'",
         a.out.display(),
@@ -160,13 +158,14 @@ fn conceal_independent(a: &ConcealArgs) -> Result<(), CliError> {
         case.seed = s;
     }
     let bench = independent_bench(a)?;
+    let mut held = crate::out::claim_file(&a.out)?;
     let started = std::time::Instant::now(); // the CLI owns the wall clock
     let rec = bench_rig::conceal::generate(&bench, &case).map_err(|e| match e {
         bench_rig::conceal::ConcealError::Unhealthy { .. } => CliError::run(e),
         _ => CliError::input(e),
     })?;
     let wall_s = started.elapsed().as_secs_f64();
-    write_recording(&a.out, &rec.to_csv())?;
+    held.write(rec.to_csv().as_bytes())?;
     let model = a
         .model
         .clone()

@@ -33,24 +33,24 @@ pub struct DiagnoseArgs {
 /// Runs the diagnosis, prints its summary and writes report.json, the improved model and the
 /// plots.
 pub fn run(a: &DiagnoseArgs) -> Result<Status, CliError> {
+    let stem = a
+        .model
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("model");
+    let out = crate::out::claim(a.out.clone(), &format!("diagnose-{stem}"))?;
     let mut req = diagnosis::Request::new(a.model.clone(), a.recording.clone(), &a.columns);
     req.holdout_columns = a.holdout_columns.clone();
     req.holdout_fraction = a.holdout_fraction;
     req.sample_time_s = a.sample_time_s;
+    req.read_progress = Some(crate::out::reading);
     let report = diagnosis::diagnose(&req).map_err(|e| match e {
         // a model that loads but cannot be simulated on the recording is a run failure
         diagnosis::DiagnoseError::Simulation(_) => CliError::run(e),
         _ => CliError::input(e),
     })?;
     print!("{}", report.terminal_summary());
-    let stem = a
-        .model
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("model");
-    let dir = crate::out::dir_or_default(a.out.clone(), &format!("diagnose-{stem}"));
-    std::fs::create_dir_all(&dir).map_err(|e| CliError::io(&dir, e))?;
-    let paths = diagnosis::write_outputs(&report, &dir).map_err(CliError::run)?;
+    let paths = diagnosis::write_outputs(&report, out.path()).map_err(CliError::run)?;
     for p in paths {
         println!("  wrote {}", p.display());
     }

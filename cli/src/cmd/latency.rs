@@ -8,7 +8,8 @@ use hil::args::LatencyArgs;
 /// Measures and writes latency.json and the logs.
 pub fn run(a: &LatencyArgs) -> Result<Status, CliError> {
     let mut a = a.clone();
-    a.out = Some(out::dir_or_default(a.out.take(), "latency"));
+    let held = out::claim(a.out.take(), "latency")?;
+    a.out = Some(held.path().to_path_buf());
     hil::runner::latency(&a).map_err(|e| CliError::Run(format!("{e:#}")))?;
     Ok(Status::Done)
 }

@@ -33,6 +33,7 @@ pub fn run(a: &ReplayArgs) -> Result<Status, CliError> {
         a.scenario.as_deref(),
         &sets,
         a.tolerance_steps,
+        &mut |p| crate::out::reading(&a.recording, p),
     )
     .map_err(CliError::input)?;
     println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());

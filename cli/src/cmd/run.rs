@@ -31,11 +31,12 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
         sc.periods_with_duration(d).map_err(CliError::input)?;
         *sc.file.scenario.duration_s.get_mut() = d;
     }
-    let dir = out::dir_or_default(a.out.clone(), &sc.file.scenario.name);
+    let out = out::claim(a.out.clone(), &sc.file.scenario.name)?;
+    let dir = out.path();
     let fidelity = a.fidelity.map(FidelityArg::spec);
     let s = match hil.transport {
         TransportArg::InProcess => {
-            summary::run_scenario_with(&sc, &dir, fidelity, None, &mut load::timed_run)?
+            summary::run_scenario_with(&sc, dir, fidelity, None, &mut load::timed_run)?
         }
         TransportArg::Zenoh => {
             if !sc.path.is_file() {
@@ -43,11 +44,10 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
                     "--transport zenoh needs a scenario file (the node binaries load it)",
                 ));
             }
-            std::fs::create_dir_all(&dir).map_err(|e| CliError::io(&dir, e))?;
             let only = hil.only_names(&sc);
             summary::run_scenario_with(
                 &sc,
-                &dir,
+                dir,
                 fidelity,
                 only.as_deref(),
                 &mut |sc, plant, spec, d| {
@@ -58,6 +58,6 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
     };
     print!("{}", summary::table(&s));
     println!("  wrote {}", dir.join("summary.json").display());
-    publish::publish(&sc, &s, &dir, fidelity)?;
+    publish::publish(&sc, &s, dir, fidelity)?;
     Ok(Status::Done)
 }

@@ -38,8 +38,8 @@ pub fn run(a: &SweepArgs) -> Result<Status, CliError> {
             .map(|n| n.get())
             .unwrap_or(1)
     });
-    let dir = out::dir_or_default(a.out.clone(), &format!("sweep-{}", sc.file.scenario.name));
-    std::fs::create_dir_all(&dir).map_err(|e| CliError::io(&dir, e))?;
+    let out = out::claim(a.out.clone(), &format!("sweep-{}", sc.file.scenario.name))?;
+    let dir = out.path();
     let started = std::time::Instant::now();
     let share = bench_rig::sweep::run_part(&sc, part.unwrap_or((1, 1)), threads, &out::progress)
         .map_err(CliError::input)?;
@@ -63,7 +63,7 @@ pub fn run(a: &SweepArgs) -> Result<Status, CliError> {
         return Ok(Status::Done);
     }
     let s = bench_rig::sweep::merge(&sc, &[share]).map_err(CliError::input)?;
-    write_sweep_summary(&sc, &s, &dir)
+    write_sweep_summary(&sc, &s, dir)
 }
 
 /// Prints the spreads and gates, writes sweep.json and the ITSE figure; [`Status::Finding`] when

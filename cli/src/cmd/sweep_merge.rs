@@ -24,7 +24,7 @@ pub fn run(a: &SweepMergeArgs) -> Result<Status, CliError> {
     let sc = load::scenario(Some(&a.scenario))?;
     let mut shares = Vec::new();
     for p in &a.parts {
-        let share = std::fs::read_to_string(p)
+        let share = intake::read_to_string(p, intake::RUN_JSON)
             .map_err(|e| e.to_string())
             .and_then(|t| {
                 serde_json::from_str::<bench_rig::sweep::SweepPart>(&t).map_err(|e| e.to_string())
@@ -32,8 +32,7 @@ pub fn run(a: &SweepMergeArgs) -> Result<Status, CliError> {
             .map_err(|e| CliError::Input(format!("{}: {e}", p.display())))?;
         shares.push(share);
     }
-    let dir = out::dir_or_default(a.out.clone(), &format!("sweep-{}", sc.file.scenario.name));
-    std::fs::create_dir_all(&dir).map_err(|e| CliError::io(&dir, e))?;
+    let out = out::claim(a.out.clone(), &format!("sweep-{}", sc.file.scenario.name))?;
     let s = bench_rig::sweep::merge(&sc, &shares).map_err(CliError::input)?;
-    write_sweep_summary(&sc, &s, &dir)
+    write_sweep_summary(&sc, &s, out.path())
 }

@@ -2,7 +2,7 @@
 //! the link) and write a scenario with PI, i-PI and delay-aware i-PI parameters (docs/tuning.md).
 
 use crate::error::{CliError, Status};
-use crate::load;
+use crate::{load, out};
 use bench_rig::scenario::{self, Scenario};
 use bench_rig::summary::BenchError;
 use hil::args::TransportArg;
@@ -28,10 +28,15 @@ pub struct TuneArgs {
     link: TuneLinkArgs,
 }
 
-/// Tunes and writes the scenario; prints the identification.
+/// Tunes and writes the scenario (the one file `--out`, locked while the tuning runs); prints
+/// the identification.
 pub fn run(a: &TuneArgs) -> Result<Status, CliError> {
     let sc = load::scenario(Some(&a.scenario))?;
-    print!("{}", tune_cmd(&sc, &a.out, &a.scales, a.repeats, &a.link)?);
+    let mut held = out::claim_file(&a.out)?;
+    let (text, identification) = tune_cmd(&sc, &a.out, &a.scales, a.repeats, &a.link)?;
+    held.write(text.as_bytes())?;
+    scenario::load(&a.out).map_err(CliError::input)?;
+    println!("{identification}wrote {}", a.out.display());
     Ok(Status::Done)
 }
 
@@ -41,7 +46,7 @@ fn tune_cmd(
     scales: &[String],
     repeats: u32,
     link: &TuneLinkArgs,
-) -> Result<String, BenchError> {
+) -> Result<(String, String), BenchError> {
     use bench_rig::tune;
     let parsed = scales
         .iter()
@@ -75,10 +80,5 @@ fn tune_cmd(
             "the tuned scenario would not load, not written: {e}"
         )));
     }
-    std::fs::write(out, text).map_err(|source| BenchError::Io {
-        path: out.display().to_string(),
-        source,
-    })?;
-    scenario::load(out)?;
-    Ok(format!("{}wrote {}\n", tune::describe(&t), out.display()))
+    Ok((text, tune::describe(&t)))
 }

@@ -1,8 +1,42 @@
 //! Helpers the CLI's integration tests share.
 
+use std::path::{Path, PathBuf};
 pub use testkit::{repo, tmp};
 
 /// Runs the `tidebench` binary; returns (exit code, stdout, stderr).
 pub fn tidebench(args: &[&str]) -> (i32, String, String) {
     testkit::run_bin(std::path::Path::new(env!("CARGO_BIN_EXE_tidebench")), args)
+}
+
+/// The paper scenario with only its PI controller (no identification step), `duration_s` long,
+/// its model path made absolute, written as `dir/pi.toml`.
+pub fn pi_scenario(dir: &Path, duration_s: f64) -> PathBuf {
+    pi_variant(
+        dir,
+        "pi.toml",
+        &[(
+            "duration_s = 1440.0",
+            &format!("duration_s = {duration_s:.1}"),
+        )],
+    )
+}
+
+/// The paper scenario with only its PI controller, its model path made absolute and each
+/// `(from, to)` replaced (each must be there), written as `dir/name`.
+pub fn pi_variant(dir: &Path, name: &str, replace: &[(&str, &str)]) -> PathBuf {
+    let text = std::fs::read_to_string(repo().join("scenarios/paper-sinusoid.toml")).unwrap();
+    // Everything from the second controller on (the other laws and the comparisons) goes.
+    let first = text.find("[[controller]]").unwrap();
+    let second = first + 1 + text[first + 1..].find("[[controller]]").unwrap();
+    let mut text = text[..second].replace(
+        "../models/padova-flume.toml",
+        repo().join("models/padova-flume.toml").to_str().unwrap(),
+    );
+    for (from, to) in replace {
+        assert!(text.contains(from), "no `{from}` in the paper scenario");
+        text = text.replace(from, to);
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
 }

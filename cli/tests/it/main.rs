@@ -6,6 +6,7 @@
 static ALLOC: testkit::alloc::Counting = testkit::alloc::Counting;
 
 mod bad_input;
+mod bounded_work;
 mod cli;
 mod common;
 mod conceal_cli;
@@ -14,6 +15,7 @@ mod faults_shipped;
 mod hostile_input;
 mod no_data_lost;
 mod no_pass_on_nothing;
+mod one_writer;
 mod replay;
 mod saint_venant_loop;
 mod sweep;

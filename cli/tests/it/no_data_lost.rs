@@ -3,7 +3,7 @@
 //! run cleanly keeping what was written, an unwritable output folder is an error before the run.
 //! Run with `cargo test --release -p bench-rig --test no_data_lost`.
 
-use crate::common::{repo, tidebench, tmp};
+use crate::common::{pi_scenario, repo, tidebench, tmp};
 use bench_rig::recording::readback::{self, Ending};
 use bench_rig::recording::{Recorder, RecorderOptions};
 use controller::{ControlOutput, RefSample};
@@ -14,28 +14,6 @@ use std::process::{Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use wire::{Seconds, Steps};
-
-/// The paper scenario with only its PI controller (no identification step), `duration_s` long,
-/// its model path made absolute.
-fn pi_scenario(dir: &Path, duration_s: f64) -> PathBuf {
-    let text = std::fs::read_to_string(repo().join("scenarios/paper-sinusoid.toml")).unwrap();
-    // Everything from the second controller on (the other laws and the comparisons) goes.
-    let first = text.find("[[controller]]").unwrap();
-    let second = first + 1 + text[first + 1..].find("[[controller]]").unwrap();
-    let text = text[..second]
-        .replace(
-            "../models/padova-flume.toml",
-            repo().join("models/padova-flume.toml").to_str().unwrap(),
-        )
-        .replace(
-            "duration_s = 1440.0",
-            &format!("duration_s = {duration_s:.1}"),
-        );
-    assert!(text.contains(&format!("duration_s = {duration_s:.1}")));
-    let p = dir.join("pi.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
 
 fn model() -> plant_emulator::Plant {
     plant_emulator::load_model(&repo().join("models/padova-flume.toml")).unwrap()

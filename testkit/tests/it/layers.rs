@@ -95,6 +95,11 @@ fn the_crates_depend_only_downward() {
             }
         }
     }
+    // the bounded reader sits at the bottom: no dependency at all
+    assert!(g.contains_key("intake"), "no package intake");
+    for d in closure(&g, "intake") {
+        broken.push(format!("intake depends on {d}"));
+    }
     assert!(broken.is_empty(), "{broken:#?}");
 }
 
@@ -145,6 +150,7 @@ fn only_hil_names_zenoh_and_the_libraries_read_no_wall_clock() {
     // through hil's runner (the word "zenoh" in a flag's value is not its API)
     let api = ["zenoh::", "use zenoh"];
     for krate in [
+        "intake",
         "wire",
         "controller",
         "plant-emulator",
@@ -159,6 +165,7 @@ fn only_hil_names_zenoh_and_the_libraries_read_no_wall_clock() {
     }
     // the libraries under hil do not name hil at all
     for krate in [
+        "intake",
         "wire",
         "controller",
         "plant-emulator",
@@ -171,6 +178,7 @@ fn only_hil_names_zenoh_and_the_libraries_read_no_wall_clock() {
         }
     }
     for krate in [
+        "intake",
         "wire",
         "controller",
         "plant-emulator",
