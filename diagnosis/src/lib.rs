@@ -63,6 +63,8 @@ pub struct Request {
     /// Count ragged rows, non-numeric cells and absurd readings as gaps instead of refusing
     /// the recording ([`recording`]; `tidebench diagnose --gaps-allowed`).
     pub gaps_allowed: bool,
+    /// Told how far the read of a long recording got (the CLI prints a line); none: silent.
+    pub read_progress: Option<fn(&std::path::Path, intake::Progress)>,
 }
 
 impl Request {
@@ -78,12 +80,23 @@ impl Request {
             test_columns: None,
             test_recording: None,
             gaps_allowed: false,
+            read_progress: None,
         }
     }
 }
 
-fn read(path: &std::path::Path) -> Result<String, DiagnoseError> {
-    std::fs::read_to_string(path).map_err(|e| DiagnoseError::Io {
+/// The text of a model file or (with `progress`) a recording, within its [`intake`] cap.
+fn read(
+    path: &std::path::Path,
+    cap: intake::Cap,
+    progress: Option<fn(&std::path::Path, intake::Progress)>,
+) -> Result<String, DiagnoseError> {
+    let mut tell = |p| {
+        if let Some(f) = progress {
+            f(path, p)
+        }
+    };
+    intake::read_to_string_with(path, cap, &mut tell).map_err(|e| DiagnoseError::Io {
         path: path.display().to_string(),
         detail: e.to_string(),
     })
@@ -117,7 +130,7 @@ fn experiments_counted(
     required: usize,
 ) -> Result<(Vec<Experiment>, Vec<RowCounts>), DiagnoseError> {
     let path = req.recording.display().to_string();
-    let text = read(&req.recording)?;
+    let text = read(&req.recording, intake::RECORDING, req.read_progress)?;
     let mut specs = vec![(req.columns.clone(), true)];
     if let Some(h) = &req.holdout_columns {
         specs.push((h.clone(), false));
@@ -198,7 +211,7 @@ fn experiments_counted(
 /// Diagnose a recording against a model: see the crate doc. Never panics on bad input.
 pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
     let mpath = request.model.display().to_string();
-    let text = read(&request.model)?;
+    let text = read(&request.model, intake::MODEL, None)?;
     let v: toml::Value = toml::from_str(&text).map_err(|e| DiagnoseError::Model {
         path: mpath.clone(),
         detail: e.to_string(),

@@ -170,12 +170,14 @@ fn apply_set(spec: &mut ControllerSpec, field: &str, value: f64) -> Result<(), R
 /// Replays the recording at `recording`. `scenario_flag` replaces the scenario path of the
 /// summary (for a recording moved elsewhere), or names the scenario of a recording without one
 /// ([`source`]); `sets` change gains; a command differing from the recorded one by more than
-/// `tolerance_steps` is a divergence.
+/// `tolerance_steps` is a divergence. A long recording's read reports its progress to
+/// `progress`; the read stops at [`intake::RECORDING`].
 pub fn replay(
     recording: &Path,
     scenario_flag: Option<&Path>,
     sets: &[(String, f64)],
     tolerance_steps: i64,
+    progress: &mut dyn FnMut(intake::Progress),
 ) -> Result<ReplayReport, ReplayError> {
     let input = ReplayError::Input;
     let src = source::locate(recording, scenario_flag)?;
@@ -199,7 +201,8 @@ pub fn replay(
     let p = prepare(&src.sc, &plant).map_err(|e| input(e.to_string()))?;
     let mut ctrl = build_controller(&spec, p.limits).map_err(input)?;
     let shown = recording.display().to_string();
-    let bytes = std::fs::read(recording).map_err(|e| input(format!("{shown}: {e}")))?;
+    let bytes = intake::read_with(recording, intake::RECORDING, progress)
+        .map_err(|e| input(format!("{shown}: {e}")))?;
     let rec = rows::read(&bytes, &shown)?;
     if rec.t_s.is_empty() {
         return Err(input(format!("{shown}: no complete data row")));

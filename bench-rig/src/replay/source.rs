@@ -61,7 +61,7 @@ fn from_summary(
     scenario_flag: Option<&Path>,
 ) -> Result<Source, ReplayError> {
     let input = ReplayError::Input;
-    let summary: serde_json::Value = std::fs::read_to_string(summary_path)
+    let summary: serde_json::Value = intake::read_to_string(summary_path, intake::RUN_JSON)
         .map_err(|e| input(format!("{}: {e}", summary_path.display())))
         .and_then(|t| {
             serde_json::from_str(&t).map_err(|e| input(format!("{}: {e}", summary_path.display())))

@@ -7,6 +7,7 @@ static ALLOC: testkit::alloc::Counting = testkit::alloc::Counting;
 
 mod bad_input;
 mod bounded;
+mod bounded_work;
 mod cli;
 mod common;
 mod conceal_cli;
@@ -16,6 +17,7 @@ mod faults_shipped;
 mod hostile_input;
 mod no_data_lost;
 mod no_pass_on_nothing;
+mod one_writer;
 mod replay;
 mod replay_damaged;
 mod saint_venant_loop;
