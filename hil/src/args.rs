@@ -157,4 +157,7 @@ pub struct LatencyArgs {
     /// Key prefix of the measurement (the controller's samples go under `<prefix>/ctrl`).
     #[arg(long, default_value = "tidebench/latency")]
     pub prefix: String,
+    /// Loopback port the bench's router listens on (default: a free one).
+    #[arg(long)]
+    pub port: Option<u16>,
 }

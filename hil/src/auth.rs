@@ -26,6 +26,11 @@ pub const MAX_NAME_LEN: usize = 64;
 /// The default identity name of the controller (and of the other roles).
 pub const DEFAULT_NAME: &str = "controller";
 
+/// The identity name of the bare echo of `tidebench latency` (`tidebench-controller --pong`,
+/// role controller): the bench admits pongs only from it, and the echo answers only pings from
+/// the bench (role bench, [`DEFAULT_NAME`]).
+pub const PONG_NAME: &str = "pong";
+
 /// Which side of the loop a publisher is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {
@@ -33,8 +38,7 @@ pub enum Role {
     Plant,
     /// A controller: the only role whose commands the plant applies.
     Controller,
-    /// The bench (the `tidebench` CLI). The format knows the role; no tidebench publisher
-    /// sends it today.
+    /// The bench (the `tidebench` CLI): the pings of `tidebench latency`.
     Bench,
 }
 

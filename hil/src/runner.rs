@@ -422,7 +422,10 @@ pub fn latency(a: &LatencyArgs) -> Result<()> {
         .context("latency: no output folder (the CLI gives its default)")?;
     std::fs::create_dir_all(&out)?;
     let keys = Keys::new(&a.prefix);
-    let port = crate::free_loopback_port()?;
+    let port = match a.port {
+        Some(p) => p,
+        None => crate::free_loopback_port()?,
+    };
     let session = crate::open(crate::config::loopback(crate::config::Role::Listen, port)?)?;
     let token = session
         .liveliness()
@@ -459,6 +462,17 @@ pub fn latency(a: &LatencyArgs) -> Result<()> {
     let samples = qos(&ctrl_keys.sample)?;
     // The bench plays the plant here: the controller answers only the plant's identity.
     let plant_id = crate::auth::Identity::new(crate::auth::Role::Plant, "plant")?.attachment();
+    let bench_id = crate::auth::Identity::new(crate::auth::Role::Bench, crate::auth::DEFAULT_NAME)?;
+    let bench_id = bench_id.attachment();
+    // whom this listener trusts: pongs from the echo, commands from the controller it spawned
+    let echo = crate::auth::SenderFilter::new(crate::auth::Identity::new(
+        crate::auth::Role::Controller,
+        crate::auth::PONG_NAME,
+    )?);
+    let commanders = crate::auth::SenderFilter::new(crate::auth::Identity::new(
+        crate::auth::Role::Controller,
+        crate::auth::DEFAULT_NAME,
+    )?);
     let pongs = session
         .declare_subscriber(keys.pong.clone())
         .with(FifoChannel::new(64))
@@ -498,10 +512,13 @@ pub fn latency(a: &LatencyArgs) -> Result<()> {
                 payload[..8].copy_from_slice(&i.to_le_bytes());
                 let t0 = clock.now_ns();
                 ping.put(&payload[..])
+                    .attachment(&bench_id[..])
                     .wait()
                     .map_err(crate::HilError::zenoh)?;
+                let until = Instant::now() + wait;
                 loop {
-                    match pongs.recv_timeout(wait) {
+                    match pongs.recv_deadline(until) {
+                        Ok(Some(s)) if !echo.admit(&s) => {}
                         Ok(Some(s)) => {
                             let b = s.payload().to_bytes();
                             if b.len() >= 8 && b[..8] == i.to_le_bytes() {
@@ -540,8 +557,10 @@ pub fn latency(a: &LatencyArgs) -> Result<()> {
                     .attachment(&plant_id[..])
                     .wait()
                     .map_err(crate::HilError::zenoh)?;
+                let until = Instant::now() + wait;
                 loop {
-                    match commands.recv_timeout(wait) {
+                    match commands.recv_deadline(until) {
+                        Ok(Some(smp)) if !commanders.admit(&smp) => {}
                         Ok(Some(smp)) => {
                             if let Ok(c) = wire::Command::decode(&smp.payload().to_bytes()) {
                                 if c.answers_seq == i {
@@ -584,6 +603,8 @@ pub fn latency(a: &LatencyArgs) -> Result<()> {
         "controller_round_trip": c,
         "lost_bare": lost_bare,
         "lost_controller": lost_ctrl,
+        "foreign_pongs": echo.refused(),
+        "foreign_commands": commanders.refused(),
         "ratio_p50": ratio(c.p50_us, b.p50_us),
         "ratio_p99": ratio(c.p99_us, b.p99_us),
         "histograms": "latency.hlog",

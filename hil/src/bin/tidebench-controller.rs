@@ -428,10 +428,20 @@ fn run() -> Result<End> {
 fn pong(cfg: zenoh::Config, keys: &Keys) -> Result<()> {
     let session = hil::open(cfg)?;
     let publisher = hil::control_publisher(&session, keys.pong.clone())?;
+    let me =
+        hil::auth::Identity::new(hil::auth::Role::Controller, hil::auth::PONG_NAME)?.attachment();
+    // only the bench's pings are echoed; anyone else's are counted and refused
+    let bench_id = hil::auth::Identity::new(hil::auth::Role::Bench, hil::auth::DEFAULT_NAME)?;
+    let benches = hil::auth::SenderFilter::new(bench_id);
     let _sub = session
         .declare_subscriber(keys.ping.clone())
         .callback(move |s| {
-            let _ = publisher.put(s.payload().clone()).wait();
+            if benches.admit(&s) {
+                let _ = publisher
+                    .put(s.payload().clone())
+                    .attachment(&me[..])
+                    .wait();
+            }
         })
         .wait()
         .map_err(hil::HilError::zenoh)?;
