@@ -141,6 +141,8 @@ fn run() -> Result<End> {
     let clock = MonoClock::new();
     let publisher = hil::control_publisher(&session, keys.command.clone())?;
     let identity = hil::auth::Identity::new(hil::auth::Role::Controller, &a.id)?.attachment();
+    // the same identity on every status, so the plant can refuse anyone else's
+    let status_identity = identity.clone();
     let status_pub = session
         .declare_publisher(keys.status.clone())
         .wait()
@@ -312,7 +314,10 @@ fn run() -> Result<End> {
         status_seq += 1;
         let mut b = [0u8; Status::LEN];
         st.encode(&mut b);
-        let _ = status_pub.put(&b[..]).wait();
+        let _ = status_pub
+            .put(&b[..])
+            .attachment(&status_identity[..])
+            .wait();
     };
     let h_ns = (sc.file.scenario.control_period_s.get_ref() * 1e9) as u64;
     let sample_timeout_ns = h_ns.saturating_mul(a.watchdog_periods.max(1) as u64);

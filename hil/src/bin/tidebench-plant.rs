@@ -215,6 +215,8 @@ struct ZenohController<'s> {
     unexpected: u64,
     controller_status: Option<Status>,
     status_sub: Subscriber<zenoh::handlers::FifoChannelHandler<Sample>>,
+    /// Whose Status frames are believed: the controller's identity, as for commands.
+    status_senders: hil::auth::SenderFilter,
     /// Real time only: the command watchdog and what it needs.
     watch: Watch<'s>,
     /// `--exit-with-bench`: the bench's liveliness.
@@ -379,6 +381,9 @@ impl ZenohController<'_> {
 
     fn poll_status(&mut self) {
         while let Ok(Some(s)) = self.status_sub.try_recv() {
+            if !self.status_senders.admit(&s) {
+                continue;
+            }
             if let Ok(st) = Status::decode(&s.payload().to_bytes()) {
                 if st.source == wire::Source::Controller {
                     self.controller_status = Some(st);
@@ -745,6 +750,10 @@ fn run() -> Result<ExitCode> {
         unexpected: 0,
         controller_status: None,
         status_sub,
+        status_senders: hil::auth::SenderFilter::new(hil::auth::Identity::new(
+            hil::auth::Role::Controller,
+            &a.controller_id,
+        )?),
         watch: Watch {
             dog: Watchdog::new(WatchdogConfig {
                 timeout_periods: a.watchdog_periods,
@@ -841,6 +850,7 @@ fn run() -> Result<ExitCode> {
         "round_trip": link.rtt.summary(),
         "malformed_commands": COMMANDS_IN.count(),
         "refused_commands": link.senders.refused(),
+        "refused_statuses": link.status_senders.refused(),
         "unexpected_commands": link.unexpected,
         "command_seq": {
             "gaps": sc_counters.gap_events, "missing": sc_counters.missing,
