@@ -37,7 +37,9 @@ fn written(dir: &Path) -> Vec<PathBuf> {
         let p = e.path();
         if p.is_dir() {
             out.extend(written(&p));
-        } else {
+        } else if p.file_name().is_some_and(|n| n != ".tidebench-lock") {
+            // the output folder's lock (cli/src/out.rs) is taken before the scenario is read;
+            // it is not an output
             out.push(p);
         }
     }
