@@ -181,6 +181,8 @@ fn a_port_mapped_twice_is_named_as_a_duplicate_with_exit_2() {
         rec.to_str().unwrap(),
         "--columns",
         "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],probe_inlet=probe_inlet_cm[mm]",
+        "--out",
+        dir.join("out").to_str().unwrap(),
     ]);
     assert_eq!(code, 2, "{err}");
     assert!(
