@@ -49,3 +49,44 @@ pub fn connect_to_plant(port: u16) -> zenoh::Session {
         }
     }
 }
+
+/// A test playing the controller: subscribed to the plant's samples, publishing commands, its
+/// liveliness token declared (dropped with it), and the controller identity it attaches.
+pub struct PlayedController {
+    /// The plant's samples.
+    pub samples:
+        zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    /// The command publisher.
+    pub commands: zenoh::pubsub::Publisher<'static>,
+    /// `tidebench-id/1 controller controller`, the identity the plant admits.
+    pub me: Vec<u8>,
+    _token: zenoh::liveliness::LivelinessToken,
+}
+
+/// Declares what a controller declares on `session` under `keys` (see [`PlayedController`]).
+pub fn play_controller(session: &zenoh::Session, keys: &hil::Keys) -> PlayedController {
+    use zenoh::Wait;
+    let samples = session
+        .declare_subscriber(keys.sample.clone())
+        .with(zenoh::handlers::FifoChannel::new(256))
+        .wait()
+        .unwrap();
+    let commands = session
+        .declare_publisher(keys.command.clone())
+        .wait()
+        .unwrap();
+    let _token = session
+        .liveliness()
+        .declare_token(keys.alive_controller.clone())
+        .wait()
+        .unwrap();
+    let me = hil::auth::Identity::new(hil::auth::Role::Controller, hil::auth::DEFAULT_NAME)
+        .unwrap()
+        .attachment();
+    PlayedController {
+        samples,
+        commands,
+        me,
+        _token,
+    }
+}

@@ -11,7 +11,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 use wire::SensorSample;
-use zenoh::handlers::FifoChannel;
 use zenoh::Wait;
 
 fn out_dir(tag: &str) -> PathBuf {
@@ -137,23 +136,8 @@ fn commands_from_anyone_but_the_configured_controller_are_refused_and_never_appl
     let guard = hil::ChildGuard::new("tidebench", bench);
     let keys = hil::Keys::new(wire::DEFAULT_PREFIX);
     let session = crate::common::connect_to_plant(port);
-    let samples = session
-        .declare_subscriber(keys.sample.clone())
-        .with(FifoChannel::new(256))
-        .wait()
-        .unwrap();
-    let publisher = session
-        .declare_publisher(keys.command.clone())
-        .wait()
-        .unwrap();
-    let _token = session
-        .liveliness()
-        .declare_token(keys.alive_controller.clone())
-        .wait()
-        .unwrap();
-    let me = Identity::new(Role::Controller, hil::auth::DEFAULT_NAME)
-        .unwrap()
-        .attachment();
+    let c = crate::common::play_controller(&session, &keys);
+    let (samples, publisher, me) = (&c.samples, &c.commands, &c.me);
     let strangers = [
         None,
         Some(

@@ -254,23 +254,8 @@ fn lockstep_run(tag: &str, forge: bool) -> Run {
 /// answers every sample with the same target (the first sample's applied steps + 5000), calling
 /// `before(seq)` before each answer.
 fn answer_samples(session: &zenoh::Session, keys: &hil::Keys, mut before: impl FnMut(u64)) {
-    let samples = session
-        .declare_subscriber(keys.sample.clone())
-        .with(FifoChannel::new(256))
-        .wait()
-        .unwrap();
-    let commands = session
-        .declare_publisher(keys.command.clone())
-        .wait()
-        .unwrap();
-    let _token = session
-        .liveliness()
-        .declare_token(keys.alive_controller.clone())
-        .wait()
-        .unwrap();
-    let me = Identity::new(Role::Controller, hil::auth::DEFAULT_NAME)
-        .unwrap()
-        .attachment();
+    let c = crate::common::play_controller(session, keys);
+    let (samples, commands, me) = (&c.samples, &c.commands, &c.me);
     let mut held = None;
     let deadline = Instant::now() + Duration::from_secs(30);
     while Instant::now() < deadline {
