@@ -3,7 +3,8 @@
 //! `hil::config::tls_lab`, with certificates this test makes itself (a lab CA; plant,
 //! controller, bench and intruder certificates; a rogue CA). Everything on tls/127.0.0.1.
 //!
-//! Needs the `tls` feature: `cargo test --release -p hil --features tls --test tls_acl`.
+//! Needs the `tls` feature: `cargo test --release -p hil --features tls --test tls_acl --
+//! --test-threads=1` (CI runs the labs one at a time, see .ci/run).
 #![cfg(feature = "tls")]
 
 use hil::config::{tls_lab, LabSubjects, Role, TlsFiles};
@@ -13,6 +14,7 @@ use std::net::{IpAddr, Ipv4Addr};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use zenoh::handlers::FifoChannel;
+use zenoh::qos::CongestionControl;
 use zenoh::Wait;
 
 struct Ca {
@@ -134,26 +136,22 @@ fn only_the_controller_may_command_and_only_the_plant_may_send_samples() {
         .with(FifoChannel::new(4096))
         .wait()
         .unwrap();
-    let cmd_ctrl = controller
-        .declare_publisher(keys.command.clone())
-        .wait()
-        .unwrap();
-    let smp_plant = plant.declare_publisher(keys.sample.clone()).wait().unwrap();
-    let cmd_intruder = intruder
-        .declare_publisher(keys.command.clone())
-        .wait()
-        .unwrap();
-    let smp_intruder = intruder
-        .declare_publisher(keys.sample.clone())
-        .wait()
-        .unwrap();
+    // Blocking congestion control on every publisher: a full queue waits instead of dropping,
+    // so a count that comes short is the router's refusal, not a queue's.
+    let publisher = |s: &zenoh::Session, k: &str| {
+        s.declare_publisher(k.to_string())
+            .congestion_control(CongestionControl::Block)
+            .wait()
+            .unwrap()
+    };
+    let cmd_ctrl = publisher(&controller, &keys.command);
+    let smp_plant = publisher(&plant, &keys.sample);
+    let cmd_intruder = publisher(&intruder, &keys.command);
+    let smp_intruder = publisher(&intruder, &keys.sample);
     // The plant's certificate is a known subject, but not the controller's: no commands. (A
     // second session: a session's own puts reach its own subscribers without the router.)
     let plant2 = client(port, &lab.plant).expect("a second plant session connects");
-    let cmd_plant = plant2
-        .declare_publisher(keys.command.clone())
-        .wait()
-        .unwrap();
+    let cmd_plant = publisher(&plant2, &keys.command);
 
     // Bounded wait until the controller's commands and the plant's samples flow.
     let deadline = Instant::now() + Duration::from_secs(20);
@@ -213,7 +211,22 @@ fn only_the_controller_may_command_and_only_the_plant_may_send_samples() {
         at_plant.len(),
         at_controller.len()
     );
-    assert!(at_plant.iter().any(|s| s == "end"), "{at_plant:?}");
+    if !at_plant.iter().any(|s| s == "end") {
+        // Say what state the path is in, for the log: is the plant still linked, and do
+        // the controller's commands reach it again?
+        let routers = plant.info().routers_zid().wait().count();
+        let mut reopened = false;
+        let until = Instant::now() + Duration::from_secs(5);
+        while !reopened && Instant::now() < until {
+            cmd_ctrl.put(&b"probe"[..]).wait().unwrap();
+            reopened = !drain(&commands_at_plant, Duration::from_millis(100), |_| true).is_empty();
+        }
+        panic!(
+            "the controller's end command never reached the plant (routers linked to the \
+             plant's session: {routers}; commands reach it again within 5 s: {reopened}); \
+             received: {at_plant:?}"
+        );
+    }
     assert!(
         at_controller.iter().any(|s| s == "end"),
         "{at_controller:?}"
