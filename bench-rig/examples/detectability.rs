@@ -3,7 +3,8 @@
 //! seeds under that case's conditions (`bench_rig::conceal::detect`), as a markdown table.
 //!
 //! `cargo run --release -p bench-rig --example detectability [-- --effects backlash,dead-band
-//!  --threads 2 --duration-s 1440]` (every main effect by default; progress on stderr)
+//!  --threads 2 --duration-s 1440]` (every main effect by default; progress on stderr, each
+//!  row on stdout as soon as its effect is done, then the whole table with its cost)
 
 use bench_rig::conceal::cases::Role;
 use bench_rig::conceal::{detect, suite, Bench};
@@ -43,15 +44,17 @@ fn run(args: &[String]) -> Result<String, String> {
     let t0 = std::time::Instant::now();
     let say = |line: &str| eprintln!("[{:>6.0} s] {line}", t0.elapsed().as_secs_f64());
     let mut rows = Vec::new();
+    print!("{}", detect::markdown_header());
     for c in &cases {
-        rows.push(detect::detectability(
-            &bench, c, &model, &dir, threads, &say,
-        )?);
+        let d = detect::detectability(&bench, c, &model, &dir, threads, &say)?;
+        print!("{}", detect::markdown_row(&d));
+        let _ = std::io::Write::flush(&mut std::io::stdout());
+        rows.push(d);
     }
     let _ = std::fs::remove_dir_all(&dir);
     let diagnoses: usize = rows.iter().flat_map(|r| &r.sizes).map(|s| s.tried).sum();
     Ok(format!(
-        "Detectability over {duration_s} s recordings against models/padova-flume.toml ({diagnoses} diagnoses, {:.0} s wall on {threads} threads):\n\n{}",
+        "\nDetectability over {duration_s} s recordings against models/padova-flume.toml ({diagnoses} diagnoses, {:.0} s wall on {threads} threads):\n\n{}",
         t0.elapsed().as_secs_f64(),
         detect::markdown(&rows)
     ))

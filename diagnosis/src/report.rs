@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use crate::effects::Effect;
 use crate::engine::{self, EngineOptions, FittedModel, Rung};
 use crate::error::DiagnoseError;
 use crate::localise::{self, ChannelLocalisation};
@@ -249,10 +250,30 @@ fn stand_ins(rig: &dyn Rig, last: &FittedModel) -> Vec<StandIn> {
     out
 }
 
+/// The experiment that tells the first rung's effect `ea` from its runner-up `b` (a label,
+/// "name at place"). The runner-up is looked up in the library the engine offered, the one
+/// after recalibration (`Rig::library_at` the baseline: an offset beyond a bound exists only
+/// there); a runner-up it cannot find still gets a stated, generic experiment, so a declared
+/// ambiguity is never dropped.
+fn ambiguity_experiment(rig: &dyn Rig, baseline: &FittedModel, ea: &Effect, b: &str) -> String {
+    rig.library_at(&baseline.theta)
+        .iter()
+        .find(|e| format!("{} at {}", e.name(), e.place) == b)
+        .map(|eb| rig.discriminating_experiment(ea, eb))
+        .unwrap_or_else(|| {
+            format!(
+                "an experiment that excites {} at {} and not {b}",
+                ea.name(),
+                ea.place
+            )
+        })
+}
+
 /// The verdict from the ladder and the channels' fit after it.
 fn decide(
     rig: &dyn Rig,
     p: &Problem,
+    baseline: &FittedModel,
     ladder: &[Rung],
     last: &FittedModel,
     fits: &[ChannelFit],
@@ -266,10 +287,8 @@ fn decide(
         }
         let ambiguous_with = ladder.first().and_then(|r| {
             let b = r.ambiguous_with.clone()?;
-            let lib = rig.library();
             let ea = r.model.effects.last()?;
-            let eb = lib.iter().find(|e| b.starts_with(e.name()))?;
-            Some((b, rig.discriminating_experiment(ea, eb)))
+            Some((b.clone(), ambiguity_experiment(rig, baseline, ea, &b)))
         });
         return Ok(Verdict::Named {
             effects: named,
@@ -335,7 +354,7 @@ pub fn build(
         .collect();
     let channel_fit_baseline = verdict::channel_fits(&channels, &baseline.heldout_rms, &noise);
     let channel_fit = verdict::channel_fits(&channels, &last.heldout_rms, &noise);
-    let verdict = decide(rig, &p, &ladder, &last, &channel_fit)?;
+    let verdict = decide(rig, &p, &baseline, &ladder, &last, &channel_fit)?;
     let after_res = p.residuals(&last.effects, &last.theta)?;
     let mut plot = Vec::new();
     for c in 0..channels.len() {

@@ -181,27 +181,37 @@ fn diagnose_one(b: &Bench, case: &Case, model: &Path, dir: &Path) -> Result<(Str
 /// The table in markdown: effect, the sizes tried with their right counts, the smallest size
 /// named in [`NEEDED`] of [`SEEDS`], and what the misses were named at the largest size tried.
 pub fn markdown(rows: &[Detectability]) -> String {
-    let mut t = format!(
-        "| effect | sizes tried (named right / seeds) | smallest named in {NEEDED} of {SEEDS} | misses at the largest size tried |\n|---|---|---|---|\n"
-    );
+    let mut t = markdown_header();
     for d in rows {
-        let tried: Vec<String> = d
-            .sizes
-            .iter()
-            .map(|s| format!("{}: {}/{}", super::sizes::size(&s.hidden), s.right, s.tried))
-            .collect();
-        let smallest = d
-            .smallest()
-            .map(|s| super::sizes::size(&s.hidden))
-            .unwrap_or_else(|| "none up to the largest".into());
-        let misses = d.sizes.last().map(|s| misses(d, s)).unwrap_or_default();
-        t.push_str(&format!(
-            "| {} | {} | {smallest} | {misses} |\n",
-            d.case.name,
-            tried.join("; ")
-        ));
+        t.push_str(&markdown_row(d));
     }
     t
+}
+
+/// The table's header lines (see [`markdown`]).
+pub fn markdown_header() -> String {
+    format!(
+        "| effect | sizes tried (named right / seeds) | smallest named in {NEEDED} of {SEEDS} | misses at the largest size tried |\n|---|---|---|---|\n"
+    )
+}
+
+/// One row of [`markdown`], with its line end.
+pub fn markdown_row(d: &Detectability) -> String {
+    let tried: Vec<String> = d
+        .sizes
+        .iter()
+        .map(|s| format!("{}: {}/{}", super::sizes::size(&s.hidden), s.right, s.tried))
+        .collect();
+    let smallest = d
+        .smallest()
+        .map(|s| super::sizes::size(&s.hidden))
+        .unwrap_or_else(|| "none up to the largest".into());
+    let misses = d.sizes.last().map(|s| misses(d, s)).unwrap_or_default();
+    format!(
+        "| {} | {} | {smallest} | {misses} |\n",
+        d.case.name,
+        tried.join("; ")
+    )
 }
 
 fn misses(d: &Detectability, s: &SizeResult) -> String {

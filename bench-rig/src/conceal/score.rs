@@ -3,20 +3,31 @@
 //! acceptance test of the independent suite and by the detectability table ([`super::detect`]).
 
 use super::cases::{Case, Role};
-use diagnosis::Report;
+use diagnosis::{Report, Verdict};
 
-/// What a report says, in one string: the first rung's effect (with " (unexplained)" when a
-/// channel stays above the noise after it), "nothing", or "unexplained" when a channel stays
-/// above the noise with nothing named.
+/// What a report says, in one string: the first rung's effect (with " (ambiguous with B)"
+/// when the report declares that the held-out data cannot tell it from B, and
+/// " (unexplained)" when a channel stays above the noise after it), "nothing", or
+/// "unexplained" when a channel stays above the noise with nothing named.
 pub fn outcome(report: &Report) -> String {
     let first = report.ladder.first().map(|r| r.added.clone());
+    let alias = match &report.verdict {
+        Verdict::Named {
+            ambiguous_with: Some((b, _)),
+            ..
+        } => format!(" ({AMBIGUOUS}{b})"),
+        _ => String::new(),
+    };
     match (report.verdict.kind(), first) {
         ("unexplained", None) => "unexplained".to_string(),
         ("unexplained", Some(f)) => format!("{f} (unexplained)"),
-        (_, Some(f)) => f,
+        (_, Some(f)) => format!("{f}{alias}"),
         (_, None) => "nothing".to_string(),
     }
 }
+
+/// How [`outcome`] writes a declared ambiguity.
+const AMBIGUOUS: &str = "ambiguous with ";
 
 /// The right answer for a case: the library's family name (a prefix of the rung's `added`),
 /// or "nothing" (no mismatch beyond the drift) or "unexplained" (a mismatch the library does
@@ -55,8 +66,14 @@ pub fn is_right(c: &Case, got: &str) -> bool {
     match expected(c) {
         "nothing" => got == "nothing",
         "unexplained" => got == "unexplained" || got.ends_with("(unexplained)"),
-        family => got.starts_with(family),
+        family => got.starts_with(family) || got.contains(&format!("({AMBIGUOUS}{family}")),
     }
+}
+
+/// Whether `got` is right only through its declared ambiguity (the first rung names the
+/// alias, the report says the data cannot tell it from the right answer).
+pub fn right_as_ambiguity(c: &Case, got: &str) -> bool {
+    is_right(c, got) && !got.starts_with(expected(c)) && got.contains(AMBIGUOUS)
 }
 
 /// The family an outcome names (one of `families`, else the outcome up to " at ").
@@ -89,5 +106,18 @@ mod tests {
         ));
         assert!(!is_right(&sv, "transport delay at command -> drive"));
         assert!(!is_right(&sv, "nothing"));
+        let o = case_named("inlet-probe-offset", 1.0).unwrap();
+        let alias =
+            "sensor offset at sea level probe (ambiguous with sensor offset at inlet level probe)";
+        assert!(is_right(&o, alias) && right_as_ambiguity(&o, alias));
+        assert!(!is_right(&o, "sensor offset at sea level probe"));
+        assert!(!is_right(
+            &o,
+            "backlash at screw (ambiguous with sensor lag at inlet)"
+        ));
+        assert!(
+            !is_right(&sv, alias),
+            "a declared ambiguity is not unexplained"
+        );
     }
 }

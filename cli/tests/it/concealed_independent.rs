@@ -421,6 +421,26 @@ fn the_diagnosis_names_12_of_14_hidden_effects_nothing_on_the_nulls_and_the_nuis
     assert_eq!(nuisances, 2, "a nuisance was not reported as unexplained");
 }
 
+/// The inlet-probe offset of 0.1 cm (five times its calibration bound), first detectability
+/// seed, diagnosed once for the two tests that read it.
+fn offset_beyond_its_bound() -> &'static (Case, Report) {
+    static ONCE: std::sync::OnceLock<(Case, Report)> = std::sync::OnceLock::new();
+    ONCE.get_or_init(|| {
+        let b = bench();
+        let dir = std::env::temp_dir().join(format!("conceal-offset-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut c = case("inlet-probe-offset", 1440.0);
+        c.hidden = Hidden::ProbeOffset {
+            at: bench_rig::conceal::cases::ProbeAt::Inlet,
+            offset_cm: 0.1,
+        };
+        c.seed = bench_rig::conceal::detect::seeds(&c)[0];
+        let r = diagnose_case(&b, &c, &dir);
+        let _ = std::fs::remove_dir_all(&dir);
+        (c, r)
+    })
+}
+
 /// Regression (the screen credited a recalibrated field's move past its bound to every
 /// candidate alike): an inlet-probe offset of 0.1 cm, five times the model file's +-0.02 cm
 /// calibration bound, left both probe offsets on their bounds and the verdict "unexplained",
@@ -430,18 +450,8 @@ fn the_diagnosis_names_12_of_14_hidden_effects_nothing_on_the_nulls_and_the_nuis
 /// (docs/diagnosis.md); the instrument check is that the recording is unexplained without it.
 #[test]
 fn a_probe_offset_five_times_its_calibration_bound_is_named_an_offset_not_left_unexplained() {
-    let b = bench();
-    let dir = std::env::temp_dir().join(format!("conceal-offset-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut c = case("inlet-probe-offset", 1440.0);
-    c.hidden = Hidden::ProbeOffset {
-        at: bench_rig::conceal::cases::ProbeAt::Inlet,
-        offset_cm: 0.1,
-    };
-    c.seed = bench_rig::conceal::detect::seeds(&c)[0];
-    let r = diagnose_case(&b, &c, &dir);
-    let _ = std::fs::remove_dir_all(&dir);
-    let got = outcome(&r);
+    let (_, r) = offset_beyond_its_bound();
+    let got = outcome(r);
     let inlet = r
         .channel_fit_baseline
         .iter()
@@ -450,4 +460,39 @@ fn a_probe_offset_five_times_its_calibration_bound_is_named_an_offset_not_left_u
     assert!(inlet.above_noise, "the instrument: {inlet:?}");
     assert!(got.starts_with("sensor offset at "), "{got}");
     assert_eq!(r.verdict.kind(), "named", "{:?}", r.verdict);
+}
+
+/// Regression (the verdict looked the runner-up up in the library at the model file's values,
+/// where an offset beyond a bound does not exist, and dropped the ambiguity without a word):
+/// the inlet- and sea-probe offsets of the case above fit the held-out data alike, the engine
+/// says so on its rung, and the verdict must say so too, with the experiment that parts them.
+/// The instrument: the engine's rung carries the alias (else there is nothing to report).
+#[test]
+fn an_offset_named_at_one_probe_declares_the_other_probes_offset_as_its_alias() {
+    let (c, r) = offset_beyond_its_bound();
+    let _ = c;
+    let rung = &r.ladder[0];
+    let engine_alias = rung
+        .ambiguous_with
+        .clone()
+        .expect("the instrument: the rung's alias");
+    let pair = [rung.added.as_str(), engine_alias.as_str()];
+    for probe in ["inlet level probe", "sea level probe"] {
+        assert!(
+            pair.iter()
+                .any(|e| e.starts_with(&format!("sensor offset at {probe}"))),
+            "{pair:?}"
+        );
+    }
+    match &r.verdict {
+        diagnosis::Verdict::Named {
+            ambiguous_with: Some((alias, experiment)),
+            ..
+        } => {
+            assert_eq!(alias, &engine_alias);
+            assert!(!experiment.is_empty());
+        }
+        v => panic!("the verdict does not declare the alias: {v:?}"),
+    }
+    assert!(is_right(c, &outcome(r)), "{}", outcome(r));
 }
