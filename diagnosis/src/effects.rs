@@ -71,6 +71,12 @@ pub struct Effect {
     /// delays, where the cost is flat at the null value).
     #[serde(skip)]
     pub starts: Vec<Vec<f64>>,
+    /// The base parameter (index) this effect continues past the bound it was recalibrated
+    /// onto, e.g. an offset beyond the model file's range: in any fit that holds the effect the
+    /// field stays on its bound, since the two sum to one quantity and, both free, neither is
+    /// identifiable (a NaN interval, so the effect could never be accepted).
+    #[serde(skip)]
+    pub extends: Option<usize>,
 }
 
 impl Effect {
@@ -88,7 +94,13 @@ impl Effect {
             site: "",
             params,
             starts: Vec::new(),
+            extends: None,
         }
+    }
+    /// The same effect, continuing base parameter `i` past its bound ([`Effect::extends`]).
+    pub fn extending(mut self, i: usize) -> Self {
+        self.extends = Some(i);
+        self
     }
     /// The same effect at the site `site` (the family's id of the place).
     pub fn at_site(mut self, site: &'static str) -> Self {

@@ -355,6 +355,18 @@ pub fn null_excluded(m: &FittedModel) -> bool {
     lo.is_finite() && hi.is_finite() && (lead.value < lo || lead.value > hi)
 }
 
+/// `base` with every field that an effect of `effects` continues past its bound
+/// ([`Effect::extends`]) held at its value (the bound it was recalibrated onto).
+fn holding(base: &[Param], effects: &[Effect]) -> Vec<Param> {
+    let mut b = base.to_vec();
+    for i in effects.iter().filter_map(|e| e.extends) {
+        if let Some(q) = b.get_mut(i) {
+            q.free = false;
+        }
+    }
+    b
+}
+
 /// Fit `effects` warm-started from `from` (whose structure contains them plus possibly one
 /// more), returning the model and its held-out squared errors.
 fn refit(
@@ -364,7 +376,7 @@ fn refit(
     theta0: Vec<f64>,
     lm: LmOptions,
 ) -> Option<(FittedModel, Vec<f64>)> {
-    let m = p.fit(effects, base, &theta0, lm).ok()?;
+    let m = p.fit(effects, &holding(base, effects), &theta0, lm).ok()?;
     let r = p.residuals(effects, &m.theta).ok()?;
     Some((m, r.heldout_w2))
 }
@@ -465,7 +477,7 @@ pub fn ladder(p: &Problem, baseline: &FittedModel, o: EngineOptions) -> Result<C
             } else {
                 &base
             };
-            let m = p.fit_from(&effs, b, &start, o.lm).ok()?;
+            let m = p.fit_from(&effs, &holding(b, &effs), &start, o.lm).ok()?;
             let r = p.residuals(&effs, &m.theta).ok()?;
             Some((m, r.heldout_w2))
         });

@@ -496,3 +496,53 @@ fn an_offset_named_at_one_probe_declares_the_other_probes_offset_as_its_alias() 
     }
     assert!(is_right(c, &outcome(r)), "{}", outcome(r));
 }
+
+/// Regression (an offset beyond its bound and the field it continues were fitted both free:
+/// they sum to one offset, so neither had an interval and the candidate, 600 sigma better
+/// held out, was refused as "not excluding its null"): a potentiometer offset of 0.25 mm,
+/// five times the model file's +-0.05 mm bound, on the noise seed that was left
+/// "unexplained", must be named an offset at the potentiometer with the field held on its
+/// bound, and the two must add up to the hidden offset. Instrument: the potentiometer is
+/// far above its noise before the ladder.
+#[test]
+fn a_potentiometer_offset_beyond_its_bound_is_fitted_with_its_field_held_on_the_bound() {
+    let b = bench();
+    let dir = std::env::temp_dir().join(format!("conceal-pot-offset-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut c = case("weir-pot-offset", 1440.0);
+    c.hidden = Hidden::PotOffset { offset_mm: 0.25 };
+    c.seed = bench_rig::conceal::detect::seeds(&c)[1];
+    let r = diagnose_case(&b, &c, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    let pot = |fits: &[diagnosis::verdict::ChannelFit]| {
+        fits.iter()
+            .find(|f| f.channel == "weir_pot")
+            .unwrap()
+            .noise_units
+    };
+    assert!(
+        pot(&r.channel_fit_baseline) > 10.0,
+        "the instrument: {:?}",
+        r.channel_fit_baseline
+    );
+    let got = outcome(&r);
+    assert!(
+        got.starts_with("sensor offset at weir potentiometer"),
+        "{got}"
+    );
+    let m = &r.ladder[0].model;
+    let value = |name: &str| m.params.iter().find(|p| p.name == name).unwrap();
+    let field = value("potentiometer.weir_pot.offset_mm");
+    let effect = m.params.last().unwrap();
+    assert!(
+        field.on_bound || (field.value - 0.05).abs() < 1e-9,
+        "{field:?}"
+    );
+    assert!(effect.ci95.iter().all(|v| v.is_finite()), "{effect:?}");
+    let total = field.value + effect.value;
+    assert!(
+        (total - 0.25).abs() < 0.01,
+        "fitted {total} mm against the hidden 0.25 mm"
+    );
+    assert!(pot(&r.channel_fit) < 2.0, "{:?}", r.channel_fit);
+}

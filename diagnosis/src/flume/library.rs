@@ -24,8 +24,9 @@ pub struct LibraryContext {
     /// Quantiles of the replayed crest speed [mm/s]: (max, 99 %, 90 %, 70 %).
     pub speeds_mm_s: [f64; 4],
     /// Per sensor site (`inlet_probe`, `sea_probe`, `pot`): `None` when its offset is not
-    /// calibrated; `Some(0)` calibrated inside its bounds; `Some(+1 | -1)` at its upper/lower bound.
-    pub offset_at_bound: [(&'static str, Option<i8>); 3],
+    /// calibrated; else the index of its field among the base parameters and `0` calibrated
+    /// inside its bounds, `+1 | -1` at its upper/lower bound.
+    pub offset_at_bound: [(&'static str, Option<(usize, i8)>); 3],
 }
 
 const INLET: &str = "inlet level probe (probe_inlet)";
@@ -91,29 +92,33 @@ fn offset(
         .iter()
         .find(|s| s.0 == site)
         .and_then(|s| s.1);
-    let (lo, hi, place) = match at {
-        None => (-span, span, place.to_string()),
-        Some(0) => return None,
-        Some(s) if s > 0 => (
+    let (lo, hi, place, extends) = match at {
+        None => (-span, span, place.to_string(), None),
+        Some((_, 0)) => return None,
+        Some((i, s)) if s > 0 => (
             0.0,
             span,
             format!("{place}, beyond the model file's upper bound"),
+            Some(i),
         ),
-        Some(_) => (
+        Some((i, _)) => (
             -span,
             0.0,
             format!("{place}, beyond the model file's lower bound"),
+            Some(i),
         ),
     };
-    Some(
-        Effect::new(
-            EffectKind::SensorOffset,
-            &place,
-            "output",
-            vec![Param::free(name, unit, 0.0, lo, hi)],
-        )
-        .at_site(site),
+    let e = Effect::new(
+        EffectKind::SensorOffset,
+        &place,
+        "output",
+        vec![Param::free(name, unit, 0.0, lo, hi)],
     )
+    .at_site(site);
+    Some(match extends {
+        Some(i) => e.extending(i),
+        None => e,
+    })
 }
 
 fn sensor_effects(cx: &LibraryContext) -> Vec<Effect> {

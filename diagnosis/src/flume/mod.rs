@@ -174,13 +174,16 @@ impl Flume {
                 &self.calib[i].param,
             );
             let tol = 1e-6 * (p.hi - p.lo);
-            Some(if v >= p.hi - tol {
-                1
-            } else if v <= p.lo + tol {
-                -1
-            } else {
-                0
-            })
+            Some((
+                i,
+                if v >= p.hi - tol {
+                    1
+                } else if v <= p.lo + tol {
+                    -1
+                } else {
+                    0
+                },
+            ))
         };
         LibraryContext {
             has_sea: self.present.sea,
