@@ -202,10 +202,14 @@ pub fn markdown_row(d: &Detectability) -> String {
         .iter()
         .map(|s| format!("{}: {}/{}", super::sizes::size(&s.hidden), s.right, s.tried))
         .collect();
-    let smallest = d
-        .smallest()
-        .map(|s| super::sizes::size(&s.hidden))
-        .unwrap_or_else(|| "none up to the largest".into());
+    let first = ladder(&d.case.hidden).and_then(|l| l.first().copied());
+    let smallest = match d.smallest() {
+        Some(s) if Some(s.hidden) == first => {
+            format!("{} (the smallest tried)", super::sizes::size(&s.hidden))
+        }
+        Some(s) => super::sizes::size(&s.hidden),
+        None => "none up to the largest".into(),
+    };
     let misses = d.sizes.last().map(|s| misses(d, s)).unwrap_or_default();
     format!(
         "| {} | {} | {smallest} | {misses} |\n",

@@ -2,8 +2,9 @@
 //! main effect, from small to large, in the effect's own physical unit, and the one number
 //! that says how large an effect is ([`size`]).
 //!
-//! The ladders are doublings around the size each case was first given (cases.rs), except
-//! where the physics sets the scale:
+//! The ladders are doublings around the size each case was first given (cases.rs), reaching
+//! down to a sixteenth of it for backlash and transport delay (both were named at every seed
+//! at a quarter), except where the physics sets the scale:
 //! - offsets at a sensor whose offset the model file marks uncertain start just beyond that
 //!   bound (models/padova-flume.toml: inlet probe +-0.02 cm, potentiometer +-0.05 mm): an
 //!   offset inside it is a calibration, recalibrated and not named (docs/diagnosis.md);
@@ -20,10 +21,10 @@ use super::cases::Hidden;
 pub fn ladder(h: &Hidden) -> Option<Vec<Hidden>> {
     use Hidden as H;
     let v: Vec<Hidden> = match *h {
-        H::Backlash { .. } => doublings(0.025, 5)
+        H::Backlash { .. } => doublings(0.00625, 5)
             .map(|play_mm| H::Backlash { play_mm })
             .collect(),
-        H::TransportDelay { .. } => doublings(0.0375, 5)
+        H::TransportDelay { .. } => doublings(0.009375, 5)
             .map(|delay_s| H::TransportDelay { delay_s })
             .collect(),
         H::DeadBand { .. } => doublings(500.0, 5)
