@@ -16,7 +16,7 @@ use std::path::Path;
 
 use super::cases::{Case, Hidden};
 use super::recording::COLUMNS;
-use super::score::{is_right, outcome};
+use super::score::{is_right, outcome, right_as_ambiguity};
 use super::sizes::ladder;
 use super::{generate, Bench};
 use diagnosis::{diagnose, Request};
@@ -178,7 +178,8 @@ fn diagnose_one(b: &Bench, case: &Case, model: &Path, dir: &Path) -> Result<(Str
     Ok((outcome(&report), report.wall_time_s))
 }
 
-/// The table in markdown: effect, the sizes tried with their right counts, the smallest size
+/// The table in markdown: effect, the sizes tried with their right counts (and how many of
+/// those were right only as a declared ambiguity: the first rung named the alias), the smallest size
 /// named in [`NEEDED`] of [`SEEDS`], and what the misses were named at the largest size tried.
 pub fn markdown(rows: &[Detectability]) -> String {
     let mut t = markdown_header();
@@ -200,7 +201,23 @@ pub fn markdown_row(d: &Detectability) -> String {
     let tried: Vec<String> = d
         .sizes
         .iter()
-        .map(|s| format!("{}: {}/{}", super::sizes::size(&s.hidden), s.right, s.tried))
+        .map(|s| {
+            let amb = s
+                .outcomes
+                .iter()
+                .filter(|o| right_as_ambiguity(&d.case, o))
+                .count();
+            let note = match amb {
+                0 => String::new(),
+                n => format!(" ({n} as an ambiguity)"),
+            };
+            format!(
+                "{}: {}/{}{note}",
+                super::sizes::size(&s.hidden),
+                s.right,
+                s.tried
+            )
+        })
         .collect();
     let first = ladder(&d.case.hidden).and_then(|l| l.first().copied());
     let smallest = match d.smallest() {

@@ -4,7 +4,8 @@
 //!
 //! The ladders are doublings around the size each case was first given (cases.rs), reaching
 //! down to a sixteenth of it for backlash and transport delay (both were named at every seed
-//! at a quarter), except where the physics sets the scale:
+//! at a quarter) and up to 64 and 16 times it for the lagoon leak and the head-dependent Cq
+//! (neither was named at four times), except where the physics sets the scale:
 //! - offsets at a sensor whose offset the model file marks uncertain start just beyond that
 //!   bound (models/padova-flume.toml: inlet probe +-0.02 cm, potentiometer +-0.05 mm): an
 //!   offset inside it is a calibration, recalibrated and not named (docs/diagnosis.md);
@@ -54,13 +55,13 @@ pub fn ladder(h: &Hidden) -> Option<Vec<Hidden>> {
                 slope_m_per_m,
             })
             .to_vec(),
-        H::Leak { at, .. } => doublings(1.25e-6, 5)
+        H::Leak { at, .. } => doublings(1.25e-6, 9)
             .map(|area_m2| H::Leak { at, area_m2 })
             .collect(),
         H::PumpCurve { .. } => [6.0, 3.0, 1.5, 0.75, 0.375]
             .map(|margin_m| H::PumpCurve { margin_m })
             .to_vec(),
-        H::HeadDependentCq { .. } => doublings(0.015, 5)
+        H::HeadDependentCq { .. } => doublings(0.015, 7)
             .map(|rehbock| H::HeadDependentCq { rehbock })
             .collect(),
         H::InletInertia { .. } => doublings(0.125, 5)
@@ -127,10 +128,10 @@ mod tests {
     use crate::conceal::suite::suite;
 
     #[test]
-    fn every_main_effect_has_a_ladder_of_five_distinct_sizes_of_its_own_kind() {
+    fn every_main_effect_has_a_ladder_of_at_least_five_distinct_sizes_of_its_own_kind() {
         for c in suite(1.0).iter().filter(|c| c.role == Role::Effect) {
             let l = ladder(&c.hidden).unwrap_or_else(|| panic!("{}: no ladder", c.name));
-            assert_eq!(l.len(), 5, "{}", c.name);
+            assert!(l.len() >= 5, "{}", c.name);
             for (i, h) in l.iter().enumerate() {
                 assert_eq!(
                     std::mem::discriminant(h),
@@ -150,5 +151,20 @@ mod tests {
             .iter()
             .filter(|c| c.role == Role::Null)
             .all(|c| ladder(&c.hidden).is_none()));
+    }
+
+    /// The suite's rule (suite.rs): every main effect sits at a size of its own ladder, the one
+    /// the detectability table found (or the largest, where it found none).
+    #[test]
+    fn every_main_effect_of_the_suite_sits_on_its_ladder() {
+        for c in suite(1.0).iter().filter(|c| c.role == Role::Effect) {
+            let l = ladder(&c.hidden).unwrap();
+            assert!(
+                l.iter().any(|h| size(h) == size(&c.hidden)),
+                "{}: {} is not on its ladder",
+                c.name,
+                size(&c.hidden)
+            );
+        }
     }
 }

@@ -1,7 +1,11 @@
 //! The independent suite's cases: 14 main hidden effects, 5 at other places, 3 nulls (drift
 //! only), 2 nuisances. Each row: drift of (Cq, Af, Q0), the pulse generator's rate drift, ramp
 //! and tick, the probe noise's correlation, the largest sampling lateness, the seed.
-//! The hidden sizes were set once from the footprint (cases.rs); see docs/diagnosis.md.
+//! The main effects' sizes are the detectability table's (docs/diagnosis.md, "Detectability",
+//! `cargo run --release -p bench-rig --example detectability`): each effect at the smallest
+//! size named right in 9 of 10 noise seeds disjoint from the suite's, or at the largest size
+//! tried where none was. The other places, nulls and nuisances keep the sizes first set from
+//! their footprints (cases.rs).
 
 use super::cases::{Acquisition, Basin, Case, DriveDrift, Hidden, ProbeAt, Ramp, Role};
 
@@ -26,20 +30,20 @@ pub fn suite(duration_s: f64) -> Vec<Case> {
     use Role::{Effect, Nuisance, Null, OtherPlace};
     #[rustfmt::skip]
     let rows: [Row; 24] = [
-        ("backlash", Effect, H::Backlash { play_mm: 0.1 }, [0.02, -0.03, 0.01], 0.02, Times(0.5), 5e-4, 0.6, 3e-3),
-        ("transport-delay", Effect, H::TransportDelay { delay_s: 0.15 }, [-0.03, 0.02, 0.02], -0.03, NoRamp, 1e-3, 0.7, 4e-3),
-        ("dead-band", Effect, H::DeadBand { band_steps: 2000.0 }, [0.01, 0.03, -0.02], 0.04, Times(1.5), 2e-3, 0.5, 2e-3),
-        ("missed-steps", Effect, H::MissedSteps { above_mm_s: 0.9 }, [-0.02, -0.01, 0.03], -0.02, Times(0.7), 1e-3, 0.8, 5e-3),
-        ("inlet-probe-offset", Effect, H::ProbeOffset { at: ProbeAt::Inlet, offset_cm: 0.005 }, [0.03, 0.01, -0.01], 0.01, NoRamp, 5e-4, 0.65, 3e-3),
-        ("inlet-probe-lag", Effect, H::ProbeLag { at: ProbeAt::Inlet, tau_s: 0.25 }, [-0.01, -0.03, -0.02], -0.04, Times(2.0), 1e-3, 0.55, 6e-3),
-        ("inlet-probe-saturation", Effect, H::InletSaturation { max_cm: 34.45 }, [0.02, 0.02, 0.03], 0.03, Times(0.6), 2e-3, 0.75, 2e-3),
-        ("weir-pot-offset", Effect, H::PotOffset { offset_mm: 0.05 }, [-0.03, 0.03, -0.03], -0.01, NoRamp, 1e-3, 0.6, 4e-3),
-        ("sea-spill", Effect, H::Spill { at: Basin::Sea, rim_m: 0.340, slope_m_per_m: 0.02 }, [0.01, -0.02, 0.02], 0.02, Times(3.0), 5e-4, 0.7, 5e-3),
-        ("lagoon-leakage", Effect, H::Leak { at: Basin::Lagoon, area_m2: 5e-6 }, [-0.02, 0.01, -0.01], -0.03, Times(0.5), 2e-3, 0.5, 3e-3),
+        ("backlash", Effect, H::Backlash { play_mm: 0.00625 }, [0.02, -0.03, 0.01], 0.02, Times(0.5), 5e-4, 0.6, 3e-3),
+        ("transport-delay", Effect, H::TransportDelay { delay_s: 0.01875 }, [-0.03, 0.02, 0.02], -0.03, NoRamp, 1e-3, 0.7, 4e-3),
+        ("dead-band", Effect, H::DeadBand { band_steps: 8000.0 }, [0.01, 0.03, -0.02], 0.04, Times(1.5), 2e-3, 0.5, 2e-3),
+        ("missed-steps", Effect, H::MissedSteps { above_mm_s: 0.8 }, [-0.02, -0.01, 0.03], -0.02, Times(0.7), 1e-3, 0.8, 5e-3),
+        ("inlet-probe-offset", Effect, H::ProbeOffset { at: ProbeAt::Inlet, offset_cm: 0.06 }, [0.03, 0.01, -0.01], 0.01, NoRamp, 5e-4, 0.65, 3e-3),
+        ("inlet-probe-lag", Effect, H::ProbeLag { at: ProbeAt::Inlet, tau_s: 0.5 }, [-0.01, -0.03, -0.02], -0.04, Times(2.0), 1e-3, 0.55, 6e-3),
+        ("inlet-probe-saturation", Effect, H::InletSaturation { max_cm: 34.4 }, [0.02, 0.02, 0.03], 0.03, Times(0.6), 2e-3, 0.75, 2e-3),
+        ("weir-pot-offset", Effect, H::PotOffset { offset_mm: 0.0625 }, [-0.03, 0.03, -0.03], -0.01, NoRamp, 1e-3, 0.6, 4e-3),
+        ("sea-spill", Effect, H::Spill { at: Basin::Sea, rim_m: 0.33, slope_m_per_m: 0.02 }, [0.01, -0.02, 0.02], 0.02, Times(3.0), 5e-4, 0.7, 5e-3),
+        ("lagoon-leakage", Effect, H::Leak { at: Basin::Lagoon, area_m2: 3.2e-4 }, [-0.02, 0.01, -0.01], -0.03, Times(0.5), 2e-3, 0.5, 3e-3),
         ("pump-curve", Effect, H::PumpCurve { margin_m: 1.5 }, [0.02, -0.01, -0.03], 0.04, NoRamp, 2e-3, 0.8, 2e-3),
-        ("head-dependent-cq", Effect, H::HeadDependentCq { rehbock: 0.06 }, [-0.01, 0.02, 0.01], -0.02, Times(1.5), 1e-3, 0.65, 6e-3),
-        ("inlet-inertia", Effect, H::InletInertia { column_m: 0.5 }, [0.03, -0.02, -0.02], 0.01, Times(0.7), 5e-4, 0.55, 4e-3),
-        ("sea-seiche", Effect, H::Seiche { at: Basin::Sea, length_m: 4.0, zeta: 0.02, probe_x_m: 0.5 }, [-0.02, -0.03, 0.02], -0.04, NoRamp, 1e-3, 0.75, 3e-3),
+        ("head-dependent-cq", Effect, H::HeadDependentCq { rehbock: 0.48 }, [-0.01, 0.02, 0.01], -0.02, Times(1.5), 1e-3, 0.65, 6e-3),
+        ("inlet-inertia", Effect, H::InletInertia { column_m: 2.0 }, [0.03, -0.02, -0.02], 0.01, Times(0.7), 5e-4, 0.55, 4e-3),
+        ("sea-seiche", Effect, H::Seiche { at: Basin::Sea, length_m: 4.0, zeta: 0.005, probe_x_m: 0.5 }, [-0.02, -0.03, 0.02], -0.04, NoRamp, 1e-3, 0.75, 3e-3),
         ("lagoon-spill", OtherPlace, H::Spill { at: Basin::Lagoon, rim_m: 0.340, slope_m_per_m: 0.025 }, [0.02, 0.03, -0.01], 0.03, Times(2.0), 1e-3, 0.6, 5e-3),
         ("sea-leak", OtherPlace, H::Leak { at: Basin::Sea, area_m2: 5e-6 }, [-0.03, -0.01, 0.03], -0.01, NoRamp, 5e-4, 0.7, 2e-3),
         ("inlet-seiche", OtherPlace, H::Seiche { at: Basin::Lagoon, length_m: 6.9, zeta: 0.03, probe_x_m: 0.3 }, [0.01, 0.02, -0.03], 0.02, Times(0.5), 2e-3, 0.5, 4e-3),

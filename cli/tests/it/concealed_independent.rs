@@ -101,8 +101,8 @@ fn the_null_cases_residual_against_the_plain_two_volume_loop_is_at_the_noise_lev
 }
 
 /// Inside the loop the PI holds the inlet reading on the reference, so an effect anywhere in
-/// the loop shows most on the weir (the actuator); an effect on the sea probe or the
-/// potentiometer alone never reaches the loop.
+/// the loop shows most on the weir (the actuator: over five times its footprint on either
+/// probe); an effect on the sea probe or the potentiometer alone never reaches the loop.
 #[test]
 fn each_hidden_effect_moves_the_channel_it_should() {
     let b = bench();
@@ -134,8 +134,9 @@ fn each_hidden_effect_moves_the_channel_it_should() {
                 assert!(u[0] == 0.0 && u[2] == 0.0, "{}: {u:?}", c.name);
                 assert!((u[1] - want).abs() < 1e-3 * want, "{}: {u:?}", c.name);
             }
+            // at every size, the smallest of the suite's a fraction of one noise unit
             _ => assert!(
-                CHANNELS[r.most_affected()] == "weir_pot" && u[1] > 1.0,
+                CHANNELS[r.most_affected()] == "weir_pot" && u[1] > 5.0 * u[0].max(u[2]),
                 "{}: {u:?}",
                 c.name
             ),
@@ -376,17 +377,16 @@ fn the_diagnosis_names_nothing_on_the_independent_null_cases() {
 
 /// The acceptance of the diagnosis on data it did not make: every case at 1440 s diagnosed
 /// against models/padova-flume.toml with all five columns. Pass: at least 12 of the 14 main
-/// effects named right on the first rung, nothing named on every null, both nuisances
-/// reported as unexplained.
+/// effects named right (first on the ladder, or declared as its ambiguity: `score::is_right`),
+/// nothing named on every null, both nuisances reported as unexplained.
 ///
-/// Ignored because it FAILS today (issue 11 stays open): with every field the nominal model
-/// file marks `[uncertain]` recalibrated first, most hidden effects of this suite, sized from
-/// their closed-loop footprint before any diagnosis ran, are explained to the noise by the
-/// recalibration (verdict "consistent"), and so are both nuisances; docs/diagnosis.md has the
-/// table this prints. The sizes and the generator are not tuned to the diagnosis. Run it with
-/// `cargo test --release -p bench-rig --test concealed_independent the_diagnosis_names -- --ignored --nocapture`.
+/// Ignored because it FAILS today (issue 11 stays open): with the main effects at the
+/// detectability table's sizes (suite.rs) 10 of 14 are named right, and both nuisances are
+/// explained to the noise by the recalibration (verdict "consistent"); docs/diagnosis.md has
+/// the tables this prints. The generator is not tuned to the diagnosis. Run it with
+/// `cargo test --release -p tidebench --test it concealed_independent::the_diagnosis_names -- --ignored --nocapture`.
 #[test]
-#[ignore = "fails today: 4 of 14 named right, see docs/diagnosis.md (issue 11)"]
+#[ignore = "fails today: 10 of 14 named right, neither nuisance unexplained; docs/diagnosis.md (issue 11)"]
 fn the_diagnosis_names_12_of_14_hidden_effects_nothing_on_the_nulls_and_the_nuisances_unexplained()
 {
     let b = bench();
