@@ -14,8 +14,12 @@
 //! lag-1 autocorrelation of `d` is `-(1 - phi) / 2`, so `phi = 1 + 2 rho_1` and
 //! `sigma^2 = var(d) / (2 (1 - phi))` (white noise: `rho_1 = -1/2`, `phi = 0`). Robust scales
 //! (1.4826 MAD) keep rare spikes from inflating it. Valid when the noise is stationary and
-//! short-memory (phi at most 0.95) and the model error changes slowly against the sample time or
-//! with the input.
+//! short-memory (phi below 0.95) and the model error changes slowly against the sample time or
+//! with the input. A channel whose differences reach phi 0.95 is beyond that validity: its
+//! noise is read as white from the same differences (`NoiseEstimate::beyond_validity`), since a
+//! slow mismatch credited to an AR(1) noise of that memory would hide under a yardstick several
+//! times too large (a weir on a compliant coupling ringing at 4 s read 10 times the
+//! potentiometer's noise, and the verdict said "named" over it).
 
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -25,8 +29,13 @@ use serde::Serialize;
 pub struct NoiseEstimate {
     /// Standard deviation of the noise [channel unit].
     pub sigma: f64,
-    /// Lag-1 correlation of the noise (AR(1) coefficient; 0 = white).
+    /// Lag-1 correlation of the noise (AR(1) coefficient; 0 = white), at most [`MAX_PHI`].
     pub phi: f64,
+    /// The differences are correlated up to [`MAX_PHI`], beyond the method's validity (no
+    /// short-memory noise is that slow: a slow mismatch, such as a ringing the model lacks, is
+    /// in them). Then `sigma` is their white-noise reading, `s_d / sqrt(2)`, the smallest noise
+    /// they allow, and the report says so.
+    pub beyond_validity: bool,
     /// Whether the past input was regressed out (channels that do not feed the input back).
     pub input_cleaned: bool,
     /// Samples used.
@@ -123,10 +132,18 @@ pub fn estimate(segments: &[(&[f64], &[f64])], input_clean: bool) -> NoiseEstima
     let s_d = mad_scale(&all);
     let rho = lag1(&all, s_d);
     let phi = (1.0 + 2.0 * rho).clamp(0.0, MAX_PHI);
-    let sigma = s_d / (2.0 * (1.0 - phi)).sqrt();
+    let beyond_validity = phi >= MAX_PHI;
+    // Beyond the method's validity the differences are not noise-like: read them as white
+    // noise, the smallest noise they allow, so that a slow mismatch is not credited to noise.
+    let sigma = if beyond_validity {
+        s_d / 2f64.sqrt()
+    } else {
+        s_d / (2.0 * (1.0 - phi)).sqrt()
+    };
     NoiseEstimate {
         sigma,
         phi,
+        beyond_validity,
         input_cleaned: input_clean,
         samples: all.iter().filter(|v| v.is_finite()).count(),
     }
@@ -159,6 +176,7 @@ mod tests {
             let e = estimate(&[(&r, &u)], false);
             assert!((e.sigma / 0.01 - 1.0).abs() < 0.08, "phi {phi}: {e:?}");
             assert!((e.phi - phi).abs() < 0.06, "phi {phi}: {e:?}");
+            assert!(!e.beyond_validity, "phi {phi}: {e:?}");
         }
     }
 
@@ -187,5 +205,25 @@ mod tests {
         assert!(raw.sigma > 0.03, "{raw:?}");
         let cleaned = estimate(&[(&r, &u)], true);
         assert!((cleaned.sigma / 0.01 - 1.0).abs() < 0.15, "{cleaned:?}");
+    }
+
+    /// Regression (a weir on a compliant coupling rang at 4 s; the potentiometer's residual was
+    /// read as AR(1) noise at the bound phi 0.95, ten times the sensor's noise, and the verdict
+    /// said "named" over a mismatch 15 times the true noise): a ringing of 40 samples' period,
+    /// fifteen times the white noise, is beyond the method's validity and is not credited to
+    /// the noise.
+    #[test]
+    fn a_ringing_the_model_lacks_is_not_read_as_slow_noise() {
+        let mut r = ar1(20_000, 0.0, 0.01, 7);
+        for (k, v) in r.iter_mut().enumerate() {
+            *v += 0.15 * (2.0 * std::f64::consts::PI * k as f64 / 40.0).sin();
+        }
+        let u = vec![0.0; r.len()];
+        let e = estimate(&[(&r, &u)], false);
+        assert!(e.beyond_validity, "{e:?}");
+        // the instrument: the AR(1) reading at the bound is several times the noise
+        let ar1_reading = e.sigma * 2f64.sqrt() / (2.0 * (1.0 - MAX_PHI)).sqrt();
+        assert!(ar1_reading > 0.04, "{ar1_reading}");
+        assert!(e.sigma < 0.02, "{e:?}");
     }
 }

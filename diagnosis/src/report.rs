@@ -511,11 +511,16 @@ impl Report {
         for (b, a) in self.channel_fit_baseline.iter().zip(&self.channel_fit) {
             let _ = writeln!(
                 s,
-                "    {:<12} noise {:.4} {} (lag-1 corr {:.2}): {:.1} noise units recalibrated, {:.1} after the ladder{}",
+                "    {:<12} noise {:.4} {} (lag-1 corr {:.2}{}): {:.1} noise units recalibrated, {:.1} after the ladder{}",
                 a.channel,
                 a.noise_sigma,
                 a.unit,
                 a.noise_phi,
+                if a.noise_beyond_validity {
+                    ", too slow for noise: read as white"
+                } else {
+                    ""
+                },
                 b.noise_units,
                 a.noise_units,
                 if a.above_noise { "  ABOVE THE NOISE" } else { "" }

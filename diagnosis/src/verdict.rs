@@ -29,6 +29,9 @@ pub struct ChannelFit {
     pub noise_sigma: f64,
     /// Lag-1 correlation of the noise (0 = white).
     pub noise_phi: f64,
+    /// The residual's differences were correlated beyond the noise estimate's validity, so
+    /// `noise_sigma` is their white-noise reading (`NoiseEstimate::beyond_validity`).
+    pub noise_beyond_validity: bool,
     /// Held-out free-run RMS of the residual [unit].
     pub rms: f64,
     /// `rms / noise_sigma`.
@@ -110,6 +113,7 @@ pub fn channel_fits(
                 unit: u.clone(),
                 noise_sigma: n.sigma,
                 noise_phi: n.phi,
+                noise_beyond_validity: n.beyond_validity,
                 rms: r,
                 noise_units: units,
                 // a channel with no finite RMS or noise is not "at the floor"

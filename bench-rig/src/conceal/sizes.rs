@@ -80,9 +80,15 @@ pub fn ladder(h: &Hidden) -> Option<Vec<Hidden>> {
                 probe_x_m,
             })
             .to_vec(),
-        H::CompliantCoupling { period_s, .. } => [0.2, 0.1, 0.05, 0.025, 0.0125]
-            .map(|zeta| H::CompliantCoupling { period_s, zeta })
-            .to_vec(),
+        H::CompliantCoupling { .. } => [
+            (1.0, 0.2),
+            (1.0, 0.05),
+            (2.0, 0.05),
+            (4.0, 0.05),
+            (8.0, 0.05),
+        ]
+        .map(|(period_s, zeta)| H::CompliantCoupling { period_s, zeta })
+        .to_vec(),
         H::None | H::SaintVenant => return None,
     };
     Some(v)
