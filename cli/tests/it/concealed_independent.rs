@@ -130,9 +130,16 @@ fn each_hidden_effect_moves_the_channel_it_should() {
                 )
             }
             Hidden::PotOffset { offset_mm } => {
-                let want = offset_mm / b.constants().weir_pot.sigma;
+                // the offset itself, to within half the reading's quantum (an offset that is
+                // not a whole number of quanta reads as a mix of the two quanta around it)
+                let pot = b.constants().weir_pot;
+                let want = offset_mm / pot.sigma;
                 assert!(u[0] == 0.0 && u[2] == 0.0, "{}: {u:?}", c.name);
-                assert!((u[1] - want).abs() < 1e-3 * want, "{}: {u:?}", c.name);
+                assert!(
+                    (u[1] - want).abs() <= 0.5 * pot.resolution / pot.sigma,
+                    "{}: {u:?}",
+                    c.name
+                );
             }
             // at every size, the smallest of the suite's a fraction of one noise unit
             _ => assert!(
