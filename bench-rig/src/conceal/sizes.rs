@@ -16,8 +16,9 @@
 
 use super::cases::Hidden;
 
-/// The ladder of sizes for a main effect or the compliant-coupling nuisance (its damping
-/// halved at each step: a lighter damping rings longer), small to large; None for the nulls
+/// The ladder of sizes for a main effect or the compliant-coupling nuisance (a lighter damping
+/// rings longer, a longer period reaches the 10 Hz samples; 1 s at 0.2 is the suite's size),
+/// small to large; None for the nulls
 /// and the Saint-Venant plant, which have no size. Other places share their effect's ladder.
 pub fn ladder(h: &Hidden) -> Option<Vec<Hidden>> {
     use Hidden as H;

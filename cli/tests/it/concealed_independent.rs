@@ -388,12 +388,12 @@ fn the_diagnosis_names_nothing_on_the_independent_null_cases() {
 /// nothing named on every null, both nuisances reported as unexplained.
 ///
 /// Ignored because it FAILS today (issue 11 stays open): with the main effects at the
-/// detectability table's sizes (suite.rs) 10 of 14 are named right, and both nuisances are
-/// explained to the noise by the recalibration (verdict "consistent"); docs/diagnosis.md has
-/// the tables this prints. The generator is not tuned to the diagnosis. Run it with
+/// detectability table's sizes (suite.rs) 10 of 14 are named right, and the Saint-Venant
+/// nuisance is explained to the noise by the recalibration (verdict "consistent");
+/// docs/diagnosis.md has the tables this prints. The generator is not tuned to the diagnosis. Run it with
 /// `cargo test --release -p tidebench --test it concealed_independent::the_diagnosis_names -- --ignored --nocapture`.
 #[test]
-#[ignore = "fails today: 10 of 14 named right, neither nuisance unexplained; docs/diagnosis.md (issue 11)"]
+#[ignore = "fails today: 10 of 14 named right, 1 of 2 nuisances unexplained; docs/diagnosis.md (issue 11)"]
 fn the_diagnosis_names_12_of_14_hidden_effects_nothing_on_the_nulls_and_the_nuisances_unexplained()
 {
     let b = bench();
