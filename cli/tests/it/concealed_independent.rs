@@ -553,3 +553,32 @@ fn a_potentiometer_offset_beyond_its_bound_is_fitted_with_its_field_held_on_the_
     );
     assert!(pot(&r.channel_fit) < 2.0, "{:?}", r.channel_fit);
 }
+
+/// Regression (the potentiometer's residual of a weir ringing on a compliant coupling was read
+/// as AR(1) noise at the estimate's bound, ten times the sensor's noise, and the verdict was
+/// "backlash, every channel at the noise"): the coupling at 4 s, damping 0.05, must be reported
+/// unexplained on the potentiometer, with its noise read as white. Instrument: the noise
+/// estimate is beyond its validity there (else the rule was never exercised).
+#[test]
+fn a_weir_ringing_on_a_compliant_coupling_is_unexplained_not_named_backlash() {
+    let b = bench();
+    let dir = std::env::temp_dir().join(format!("conceal-ringing-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut c = case("compliant-coupling", 1440.0);
+    c.hidden = Hidden::CompliantCoupling {
+        period_s: 4.0,
+        zeta: 0.05,
+    };
+    c.seed = bench_rig::conceal::detect::seeds(&c)[0];
+    let r = diagnose_case(&b, &c, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    let pot = r
+        .channel_fit
+        .iter()
+        .find(|f| f.channel == "weir_pot")
+        .unwrap();
+    assert!(pot.noise_beyond_validity, "the instrument: {pot:?}");
+    assert!(pot.above_noise, "{pot:?}");
+    assert_eq!(r.verdict.kind(), "unexplained", "{:?}", r.verdict);
+    assert!(is_right(&c, &outcome(&r)), "{}", outcome(&r));
+}
