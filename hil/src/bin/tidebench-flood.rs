@@ -28,7 +28,7 @@ use zenoh::Wait;
 #[derive(Parser)]
 #[command(
     name = "tidebench-flood",
-    about = "Flood a rig's command and sample keys with hostile frames"
+    about = "Flood a rig's command and sample keys with hostile frames (and its status key with forged controller Status)"
 )]
 struct Args {
     #[arg(long, default_value = wire::DEFAULT_PREFIX)]
@@ -77,7 +77,14 @@ struct Sent {
     wrong_identity: u64,
     duplicate: u64,
     replayed_old: u64,
+    /// Status frames claiming to be the controller's ([`FORGED_STATUS_GAPS`]), every 16th put,
+    /// half without an identity and half with the intruder's.
+    forged_status: u64,
 }
+
+/// The `gaps` counter of the flood's forged Status frames: a value no real node reaches, so a
+/// plant that believed one shows it in its `controller_status`.
+const FORGED_STATUS_GAPS: u32 = 0xF10D_F10D;
 
 fn main() -> std::process::ExitCode {
     match run() {
@@ -164,6 +171,10 @@ fn run() -> Result<()> {
             .wait()
             .map_err(hil::HilError::zenoh)?,
     ];
+    let status_pub = session
+        .declare_publisher(keys.status.clone())
+        .wait()
+        .map_err(hil::HilError::zenoh)?;
     let wrong_ids = [
         hil::auth::Identity::new(hil::auth::Role::Controller, "intruder")?.attachment(),
         hil::auth::Identity::new(hil::auth::Role::Plant, "intruder")?.attachment(),
@@ -256,6 +267,21 @@ fn run() -> Result<()> {
             break;
         }
         total += 1;
+        if total % 16 == 0 {
+            // outside the random stream: the command and sample floods stay what they were
+            let b = forged_status(total);
+            let put = status_pub.put(&b[..]);
+            let r = if total % 32 == 0 {
+                put.attachment(&wrong_ids[0][..]).wait()
+            } else {
+                put.wait()
+            };
+            if let Err(e) = r {
+                eprintln!("tidebench-flood: status put failed: {e}");
+                break;
+            }
+            sent.forged_status += 1;
+        }
         if let Some(p) = period {
             next += p;
             let now = Instant::now();
@@ -276,6 +302,28 @@ fn run() -> Result<()> {
     println!("{report}");
     let _ = session.close().wait();
     Ok(())
+}
+
+/// A well-formed Status frame claiming the controller's watchdog tripped, marked by
+/// [`FORGED_STATUS_GAPS`].
+fn forged_status(seq: u64) -> [u8; wire::Status::LEN] {
+    let st = wire::Status {
+        watchdog_tripped: true,
+        safe_state: true,
+        peer_missing: true,
+        fault_injected: false,
+        source: wire::Source::Controller,
+        seq,
+        sent_ns: 0,
+        last_seq_seen: u64::MAX,
+        malformed: 0,
+        stale: 0,
+        late: 0,
+        gaps: FORGED_STATUS_GAPS,
+    };
+    let mut b = [0u8; wire::Status::LEN];
+    st.encode(&mut b);
+    b
 }
 
 /// A well-formed frame that would change the run if it were applied: a command answering the

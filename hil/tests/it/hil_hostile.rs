@@ -119,6 +119,13 @@ fn a_flood_of_hostile_frames_leaves_the_lockstep_result_unchanged() {
         link["round_trip"]["p99_us"]
     );
     assert!(plant_refused > 0, "{link}");
+    // The flood's forged controller Status frames: refused, never taken for the controller's.
+    assert!(link["refused_statuses"].as_u64().unwrap() > 0, "{link}");
+    assert_ne!(
+        link["controller_status"]["gaps"].as_u64(),
+        Some(0xF10D_F10D), // the flood's FORGED_STATUS_GAPS
+        "the plant believed a forged Status: {link}"
+    );
     assert!(plant_malformed > 0, "{link}");
     assert!(ctrl_refused > 0, "{err}");
     assert!(ctrl_malformed > 0, "{err}");
