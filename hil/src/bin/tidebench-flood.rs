@@ -267,11 +267,11 @@ fn run() -> Result<()> {
             break;
         }
         total += 1;
-        if total % 16 == 0 {
+        if total.is_multiple_of(16) {
             // outside the random stream: the command and sample floods stay what they were
             let b = forged_status(total);
             let put = status_pub.put(&b[..]);
-            let r = if total % 32 == 0 {
+            let r = if total.is_multiple_of(32) {
                 put.attachment(&wrong_ids[0][..]).wait()
             } else {
                 put.wait()
