@@ -70,19 +70,19 @@ fn damage(text: &str, line: usize, col: usize, v: Option<&str>) -> String {
         .collect()
 }
 
+/// The index of column `name` in the CSV text's header.
+fn column(csv: &str, name: &str) -> usize {
+    let header = csv.lines().next().unwrap();
+    header.split(',').position(|h| h == name).unwrap()
+}
+
 #[test]
 fn damaged_rows_are_refused_with_exit_2_naming_file_line_and_column_and_are_gaps_only_with_gaps_allowed(
 ) {
     let dir = tmp("diagnose-damaged");
     let rec = recording(&dir);
     let good = std::fs::read_to_string(&rec).unwrap();
-    let col = good
-        .lines()
-        .next()
-        .unwrap()
-        .split(',')
-        .position(|h| h == "probe_inlet_cm")
-        .unwrap();
+    let col = column(&good, "probe_inlet_cm");
     let width = good.lines().next().unwrap().split(',').count();
     // The instrument: the undamaged recording is consistent, with a narrow Cq interval.
     let (code, stdout, err) = diagnose(&rec, &dir.join("d-good"), &[]);
@@ -144,13 +144,7 @@ fn a_byte_order_mark_is_skipped_and_empty_or_nan_cells_stay_gaps_without_the_fla
     let dir = tmp("diagnose-bom");
     let rec = recording(&dir);
     let good = std::fs::read_to_string(&rec).unwrap();
-    let col = good
-        .lines()
-        .next()
-        .unwrap()
-        .split(',')
-        .position(|h| h == "probe_sea_cm")
-        .unwrap();
+    let col = column(&good, "probe_sea_cm");
     let text = format!(
         "\u{feff}{}",
         damage(&damage(&good, 700, col, Some("")), 1700, col, Some("nan"))

@@ -99,6 +99,21 @@ fn plant() -> Identity {
     Identity::new(Role::Plant, PLANT_NAME).unwrap()
 }
 
+type Records =
+    zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>;
+
+/// A stranger's session on the run's router, subscribed to the record key.
+fn listen_to_records(port: u16) -> (hil::Keys, zenoh::Session, Records) {
+    let keys = hil::Keys::new(wire::DEFAULT_PREFIX);
+    let session = connect_to_plant(port);
+    let records = session
+        .declare_subscriber(keys.record.clone())
+        .with(FifoChannel::new(4096))
+        .wait()
+        .unwrap();
+    (keys, session, records)
+}
+
 #[test]
 fn a_forged_end_frame_does_not_end_the_run() {
     let port = hil::free_loopback_port().unwrap();
@@ -115,13 +130,7 @@ fn a_forged_end_frame_does_not_end_the_run() {
         ],
     );
     let started = Instant::now();
-    let keys = hil::Keys::new(wire::DEFAULT_PREFIX);
-    let session = connect_to_plant(port);
-    let records = session
-        .declare_subscriber(keys.record.clone())
-        .with(FifoChannel::new(4096))
-        .wait()
-        .unwrap();
+    let (keys, session, records) = listen_to_records(port);
     // The instrument: this session sees the run's rows, and learns their attachment.
     let (seen_k, theirs) = loop {
         let s = records
@@ -227,13 +236,7 @@ fn lockstep_run(tag: &str, forge: bool) -> Run {
         port,
         &["--controller", "external", "--duration-s", "3"],
     );
-    let keys = hil::Keys::new(wire::DEFAULT_PREFIX);
-    let session = connect_to_plant(port);
-    let records = session
-        .declare_subscriber(keys.record.clone())
-        .with(FifoChannel::new(4096))
-        .wait()
-        .unwrap();
+    let (keys, session, records) = listen_to_records(port);
     let mut forged = Vec::new();
     answer_samples(&session, &keys, |seq| {
         if forge && seq == 10 && forged.is_empty() {
