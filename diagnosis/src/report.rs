@@ -269,6 +269,17 @@ fn ambiguity_experiment(rig: &dyn Rig, baseline: &FittedModel, ea: &Effect, b: &
         })
 }
 
+/// The first rung whose effect the final model `last` still holds: a rung that a later one
+/// explained (dropped on the backward re-check) is not an answer the report gives, nor is the
+/// ambiguity it declared.
+fn first_kept<'a>(ladder: &'a [Rung], last: &FittedModel) -> Option<&'a Rung> {
+    ladder.iter().find(|r| {
+        last.effects
+            .iter()
+            .any(|e| format!("{} at {}", e.name(), e.place) == r.added)
+    })
+}
+
 /// The verdict from the ladder and the channels' fit after it.
 fn decide(
     rig: &dyn Rig,
@@ -285,7 +296,7 @@ fn decide(
         if ladder.is_empty() {
             return Ok(Verdict::Consistent);
         }
-        let ambiguous_with = ladder.first().and_then(|r| {
+        let ambiguous_with = first_kept(ladder, last).and_then(|r| {
             let b = r.ambiguous_with.clone()?;
             let ea = r.model.effects.last()?;
             Some((b.clone(), ambiguity_experiment(rig, baseline, ea, &b)))
@@ -396,6 +407,12 @@ pub fn build(
 }
 
 impl Report {
+    /// The first rung whose effect the final model keeps (the diagnosis's first answer), if any:
+    /// a rung dropped on a later backward re-check is not one.
+    pub fn first_named(&self) -> Option<&Rung> {
+        first_kept(&self.ladder, self.final_model())
+    }
+
     /// The final model: the ladder's last rung, or the recalibrated baseline when the ladder is
     /// empty (the structure and values of the improved model file).
     pub fn final_model(&self) -> &FittedModel {

@@ -310,7 +310,7 @@ pub fn suite(duration_s: f64) -> Vec<Case> {
         mk(
             "inlet inertia",
             FlumeEffects {
-                inlet_tau_s: 15.0,
+                inlet_column_m: 4.0,
                 ..none
             },
             [0.02, 0.02, 0.01],

@@ -10,7 +10,7 @@ use diagnosis::{Report, Verdict};
 /// " (unexplained)" when a channel stays above the noise after it), "nothing", or
 /// "unexplained" when a channel stays above the noise with nothing named.
 pub fn outcome(report: &Report) -> String {
-    let first = report.ladder.first().map(|r| r.added.clone());
+    let first = report.first_named().map(|r| r.added.clone());
     let alias = match &report.verdict {
         Verdict::Named {
             ambiguous_with: Some((b, _)),

@@ -90,10 +90,8 @@ fn run_suite(seed_offset: u64) {
             })
             .unwrap_or_default();
         let first = r
-            .ladder
-            .first()
+            .first_named()
             .map(|x| x.added.clone())
-            .filter(|a| named.contains(a))
             .unwrap_or_else(|| "nothing".into());
         match expected(&case.name) {
             Some(want) => {
@@ -102,9 +100,7 @@ fn run_suite(seed_offset: u64) {
                 // data cannot tell from it (an ambiguity is an answer: "X or Y, and this
                 // experiment would tell them apart")
                 let twin = r
-                    .ladder
-                    .first()
-                    .filter(|_| first != "nothing")
+                    .first_named()
                     .and_then(|x| x.ambiguous_with.clone())
                     .unwrap_or_default();
                 if first.starts_with(want) || twin.starts_with(want) {
@@ -121,7 +117,7 @@ fn run_suite(seed_offset: u64) {
         let sig = signature_in_noise_units(&text, &case).unwrap();
         table.push_str(&format!(
             "{:<20} signature/noise [{:.2}, {:.2}, {:.2}] -> {first} (final: {named:?}; ambiguous with {:?})\n",
-            case.name, sig[0], sig[1], sig[2], r.ladder.first().and_then(|x| x.ambiguous_with.clone())
+            case.name, sig[0], sig[1], sig[2], r.first_named().and_then(|x| x.ambiguous_with.clone())
         ));
     }
     eprintln!("{table}");

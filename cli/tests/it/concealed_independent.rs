@@ -393,7 +393,7 @@ fn the_diagnosis_names_nothing_on_the_independent_null_cases() {
 /// docs/diagnosis.md has the tables this prints. The generator is not tuned to the diagnosis. Run it with
 /// `cargo test --release -p tidebench --test it concealed_independent::the_diagnosis_names -- --ignored --nocapture`.
 #[test]
-#[ignore = "fails today: 10 of 14 named right, 1 of 2 nuisances unexplained; docs/diagnosis.md (issue 11)"]
+#[ignore = "fails today: 11 of 14 named right, 1 of 2 nuisances unexplained; docs/diagnosis.md (issue 11)"]
 fn the_diagnosis_names_12_of_14_hidden_effects_nothing_on_the_nulls_and_the_nuisances_unexplained()
 {
     let b = bench();
@@ -581,4 +581,35 @@ fn a_weir_ringing_on_a_compliant_coupling_is_unexplained_not_named_backlash() {
     assert!(pot.above_noise, "{pot:?}");
     assert_eq!(r.verdict.kind(), "unexplained", "{:?}", r.verdict);
     assert!(is_right(&c, &outcome(&r)), "{}", outcome(&r));
+}
+
+/// Regression (the library's inlet inertia was a first-order lag of the exchange flow with a
+/// fixed time constant, which a water column's momentum is not: the column's lag scales with the
+/// flow, so a 2 m column was named an inlet-probe lag or a basin mode; and its three starts were
+/// too far apart in the oscillation's period for the screen to rank it): a 2 m column, on a
+/// seed the suite does not use, is named inlet inertia with its length. Instrument: the column
+/// is visible, the final model's held-out error well under the recalibrated baseline's.
+#[test]
+fn an_inlet_water_column_is_named_inlet_inertia_with_its_length_not_a_probe_lag() {
+    let b = bench();
+    let dir = std::env::temp_dir().join(format!("conceal-inertia-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut c = case("inlet-inertia", 1440.0);
+    assert_eq!(c.hidden, Hidden::InletInertia { column_m: 2.0 });
+    c.seed = bench_rig::conceal::detect::seeds(&c)[0];
+    let r = diagnose_case(&b, &c, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    let gain = 1.0 - r.final_model().heldout_wmse / r.baseline.heldout_wmse;
+    assert!(gain > 0.1, "the instrument: held-out gain {gain}");
+    assert!(is_right(&c, &outcome(&r)), "{}", outcome(&r));
+    let column = r
+        .final_model()
+        .params
+        .iter()
+        .find(|p| p.name == "inlet_column_m")
+        .expect("the column's length is reported");
+    assert!(
+        (column.value - 2.0).abs() < 0.2 && column.ci95[0] > 0.0,
+        "{column:?}"
+    );
 }

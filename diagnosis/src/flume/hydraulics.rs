@@ -9,7 +9,10 @@
 //! curve `Qin = Q0 (1 - beta (hc - 0.335 m))`; head-dependent `Cq (1 + gamma (H - 0.035 m) /
 //! 0.035 m)`; spill of either volume over a margin `Qs = 0.42 w sqrt(2 g) (h - hs)^1.5` above
 //! `hs` (Poleni, a broad sharp margin); leakage of the lagoon `Ql = k h` (laminar seepage
-//! through the floor or a seal, Darcy; a sea-basin leak is the pump curve's term); inlet water inertia `tau dQf/dt = Qf,static - Qf`.
+//! through the floor or a seal, Darcy; a sea-basin leak is the pump curve's term); inlet water
+//! inertia, the exchange flow a state of the rigid-column momentum equation
+//! `(L / (g Af)) dQf/dt = (hc - hm) - loss(Qf)` with `loss` the inverse of the orifice law
+//! (Streeter & Wylie (1998), "Fluid mechanics", 12.1).
 //! Valid while the crest is below the sea level's range and levels stay inside the basins.
 
 use plant_emulator::hydraulics::{orifice_flow_m3_s, weir_flow_m3_s, G_M_S2};
@@ -88,8 +91,8 @@ pub struct FlumeEffects {
     pub pump_beta_per_m: f64,
     /// Relative discharge-coefficient slope with head [-].
     pub cd_gamma: f64,
-    /// Inlet water inertia time constant \[s\].
-    pub inlet_tau_s: f64,
+    /// Length of the inlet's accelerated water column \[m\] (0 = no inertia).
+    pub inlet_column_m: f64,
     /// Dead zone of the drive \[mm\]: the weir stays put until the screw is this far from where it
     /// last stopped (0 = none).
     pub dead_zone_mm: f64,
@@ -178,15 +181,26 @@ impl Seiche {
     }
 }
 
+/// Head \[m\] the orifice law needs to pass `q_m3_s` through the inlet: the inverse of
+/// `plant_emulator::hydraulics::orifice_flow_m3_s` (turbulent `(Q / k)^2 sign(Q)`, `k = Af
+/// sqrt(2 g)`; linear `Q sqrt(h_lam) / k` below the laminar transition). Units: m^3/s in, m out.
+/// Valid for `laminar_head_m >= 0`.
+#[inline]
+pub fn inlet_loss_head_m(c: &FlumeConsts, q_m3_s: f64) -> f64 {
+    let k = c.inlet_area_m2 * (2.0 * G_M_S2).sqrt();
+    let lam = c.laminar_head_m.max(0.0).sqrt();
+    if q_m3_s.abs() < k * lam {
+        q_m3_s * lam / k
+    } else {
+        (q_m3_s / k).powi(2) * q_m3_s.signum()
+    }
+}
+
 #[inline(always)]
 fn deriv(c: &FlumeConsts, e: &FlumeEffects, s: &FlumeState, crest_m: f64) -> [f64; 3] {
     let qin = c.pump_flow_m3_s * (1.0 - e.pump_beta_per_m * (s.sea_m - 0.335));
-    let qf_static = orifice_flow_m3_s(c.inlet_area_m2, s.sea_m - s.lagoon_m, c.laminar_head_m);
-    let qf = if e.inlet_tau_s > 0.0 {
-        s.inlet_m3_s
-    } else {
-        qf_static
-    };
+    let inertial = e.inlet_column_m > 0.0;
+    let qf = inlet_q(c, e, s);
     let qw = weir_q(c, e, s.sea_m, crest_m);
     let qs = Spill {
         level_m: e.spill.0,
@@ -195,8 +209,10 @@ fn deriv(c: &FlumeConsts, e: &FlumeEffects, s: &FlumeState, crest_m: f64) -> [f6
     .flow_m3_s(s.sea_m);
     let qs_m = e.lagoon_spill.flow_m3_s(s.lagoon_m);
     let ql = e.leak_m2_per_s * s.lagoon_m.max(0.0);
-    let dq = if e.inlet_tau_s > 0.0 {
-        (qf_static - s.inlet_m3_s) / e.inlet_tau_s
+    // rigid-column momentum of the inlet's water: (L / (g Af)) dQ/dt = dh - loss(Q)
+    let dq = if inertial {
+        G_M_S2 * c.inlet_area_m2 / e.inlet_column_m
+            * (s.sea_m - s.lagoon_m - inlet_loss_head_m(c, s.inlet_m3_s))
     } else {
         0.0
     };
@@ -210,7 +226,7 @@ fn deriv(c: &FlumeConsts, e: &FlumeEffects, s: &FlumeState, crest_m: f64) -> [f6
 /// The exchange flow through the inlet [m^3/s] in state `s` (the inertial flow when the
 /// inertia effect is on, else the static orifice law).
 pub fn inlet_q(c: &FlumeConsts, e: &FlumeEffects, s: &FlumeState) -> f64 {
-    if e.inlet_tau_s > 0.0 {
+    if e.inlet_column_m > 0.0 {
         s.inlet_m3_s
     } else {
         orifice_flow_m3_s(c.inlet_area_m2, s.sea_m - s.lagoon_m, c.laminar_head_m)

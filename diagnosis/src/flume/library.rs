@@ -23,6 +23,9 @@ pub struct LibraryContext {
     pub sea_max_cm: f64,
     /// Quantiles of the replayed crest speed [mm/s]: (max, 99 %, 90 %, 70 %).
     pub speeds_mm_s: [f64; 4],
+    /// `g Af (1/Ac + 1/At)` [m/s^2] of the model file: a water column of length `L` in the
+    /// inlet makes the sea and the lagoon a Helmholtz oscillator of period `2 pi sqrt(L / this)`.
+    pub inlet_stiffness_m_per_s2: f64,
     /// Per sensor site (`inlet_probe`, `sea_probe`, `pot`): `None` when its offset is not
     /// calibrated; else the index of its field among the base parameters and `0` calibrated
     /// inside its bounds, `+1 | -1` at its upper/lower bound.
@@ -176,6 +179,23 @@ fn sensor_effects(cx: &LibraryContext) -> Vec<Effect> {
     v
 }
 
+/// Starting columns \[m\] of the inlet inertia: the lengths whose sea-lagoon oscillation has a
+/// period of the Renard R10 series from 4 s to 50 s (`L = k (T / 2 pi)^2`, `k` the inlet's
+/// stiffness [m/s^2]), at most `max_m`. The period, not the length, sets how a start's free run
+/// lines up with the data (an oscillation a quarter period off costs more than none at all), so
+/// the grid is even in the log of the period, finely enough (ratio 1.25) that one start is
+/// within an eighth of any period in the range.
+fn inertia_starts(k: f64, max_m: f64) -> Vec<Vec<f64>> {
+    const R10: [f64; 12] = [
+        4.0, 5.0, 6.3, 8.0, 10.0, 12.5, 16.0, 20.0, 25.0, 31.5, 40.0, 50.0,
+    ];
+    R10.iter()
+        .map(|t| k * (t / std::f64::consts::TAU).powi(2))
+        .filter(|l| l.is_finite() && *l > 0.0 && *l <= max_m)
+        .map(|l| vec![l])
+        .collect()
+}
+
 fn seiche(place: &str, site: &'static str, periods: [f64; 3]) -> Effect {
     let p = Param::free;
     Effect::new(
@@ -251,9 +271,9 @@ fn state_effects(cx: &LibraryContext) -> Vec<Effect> {
             EffectKind::InletInertia,
             "inlet (exchange flow)",
             "state",
-            vec![p("inlet_tau_s", "s", 0.0, 0.0, 30.0)],
+            vec![p("inlet_column_m", "m", 0.0, 0.0, 20.0)],
         )
-        .with_starts(vec![vec![2.0], vec![8.0]]),
+        .with_starts(inertia_starts(cx.inlet_stiffness_m_per_s2, 20.0)),
         seiche(
             "lagoon (seen by the inlet probe, forced by the exchange flow)",
             "lagoon",

@@ -18,7 +18,7 @@ pub use hydraulics::{
     consts_from_model, inlet_q, step, weir_q, FlumeConsts, FlumeEffects, FlumeState, Seiche, Spill,
 };
 
-use plant_emulator::hydraulics::orifice_flow_m3_s;
+use plant_emulator::hydraulics::{orifice_flow_m3_s, G_M_S2};
 
 use self::calibration::{CalKind, Calibrated};
 use self::drive::DriveReplay;
@@ -191,6 +191,9 @@ impl Flume {
             inlet_max_cm,
             sea_max_cm,
             speeds_mm_s: [q(1.0).max(1e-3), q(0.99), q(0.9), q(0.7)],
+            inlet_stiffness_m_per_s2: G_M_S2
+                * self.consts.inlet_area_m2
+                * (1.0 / self.consts.sea_area_m2 + 1.0 / self.consts.lagoon_area_m2),
             offset_at_bound: [
                 ("inlet_probe", at_bound(CalKind::InletProbeOffset)),
                 ("sea_probe", at_bound(CalKind::SeaProbeOffset)),
@@ -232,7 +235,7 @@ fn apply(eff: &Effect, th: &[f64], e: &mut FlumeEffects) {
         (EffectKind::Leakage, _) => e.leak_m2_per_s = th[0] * 1e-4,
         (EffectKind::PumpCurve, _) => e.pump_beta_per_m = th[0],
         (EffectKind::HeadDependentCd, _) => e.cd_gamma = th[0],
-        (EffectKind::InletInertia, _) => e.inlet_tau_s = th[0],
+        (EffectKind::InletInertia, _) => e.inlet_column_m = th[0],
         (EffectKind::SeicheMode, site) => {
             let m = Seiche {
                 kappa_per_m2: th[0],
