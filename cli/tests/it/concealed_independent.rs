@@ -613,3 +613,43 @@ fn an_inlet_water_column_is_named_inlet_inertia_with_its_length_not_a_probe_lag(
         "{column:?}"
     );
 }
+
+/// Regression (the library's dead zone acted on the crest after the drive, and a window's
+/// free-run cost is flat but for a notch a few tens of steps wide at the true window, which no
+/// finite-difference fit finds: a positioner's 8000-step window was named backlash with the
+/// potentiometer left at 6 noise units): the window, on a seed the suite does not use, is named
+/// a dead zone at the positioner with its width. Instrument: backlash, the alias that won
+/// before, is still a candidate that beats the baseline.
+#[test]
+fn a_positioner_dead_band_is_named_a_dead_zone_at_the_positioner_not_backlash() {
+    let b = bench();
+    let dir = std::env::temp_dir().join(format!("conceal-deadband-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut c = case("dead-band", 1440.0);
+    let Hidden::DeadBand { band_steps } = c.hidden else {
+        panic!("{:?}", c.hidden)
+    };
+    c.seed = bench_rig::conceal::detect::seeds(&c)[0];
+    let r = diagnose_case(&b, &c, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    let rung = r.first_named().expect("a rung");
+    assert!(
+        rung.candidates
+            .iter()
+            .any(|(l, _, z)| l.starts_with("backlash") && *z > 1.645),
+        "the instrument: {:?}",
+        rung.candidates
+    );
+    assert!(is_right(&c, &outcome(&r)), "{}", outcome(&r));
+    assert!(rung.added.contains("positioner"), "{}", rung.added);
+    let w = r
+        .final_model()
+        .params
+        .iter()
+        .find(|p| p.name == "positioner_band_mm")
+        .expect("the window is reported");
+    assert!(
+        (w.value * 20_000.0 - band_steps).abs() < 0.02 * band_steps,
+        "{w:?} against {band_steps} steps"
+    );
+}

@@ -96,6 +96,9 @@ pub struct FlumeEffects {
     /// Dead zone of the drive \[mm\]: the weir stays put until the screw is this far from where it
     /// last stopped (0 = none).
     pub dead_zone_mm: f64,
+    /// In-position window of the drive's positioner \[mm\] (0 = none): a command closer than
+    /// this to the target held is not taken (`drive::positioner_targets`).
+    pub positioner_band_mm: f64,
     /// Crest speed above which the stepper loses steps [mm/s] (0 = none): the motion above the
     /// rate is lost for good.
     pub missed_above_mm_s: f64,

@@ -26,6 +26,9 @@ pub struct LibraryContext {
     /// `g Af (1/Ac + 1/At)` [m/s^2] of the model file: a water column of length `L` in the
     /// inlet makes the sea and the lagoon a Helmholtz oscillator of period `2 pi sqrt(L / this)`.
     pub inlet_stiffness_m_per_s2: f64,
+    /// The positioner window [mm] a scan of the potentiometer points at
+    /// (`drive::scan_window`), when it is mapped.
+    pub positioner_start_mm: Option<f64>,
     /// Per sensor site (`inlet_probe`, `sea_probe`, `pot`): `None` when its offset is not
     /// calibrated; else the index of its field among the base parameters and `0` calibrated
     /// inside its bounds, `+1 | -1` at its upper/lower bound.
@@ -69,6 +72,25 @@ fn drive_effects(cx: &LibraryContext) -> Vec<Effect> {
             vec![p("dead_zone_mm", "mm", 0.0, 0.0, 1.0)],
         )
         .with_starts(vec![vec![0.02], vec![0.1]]),
+        // the same window at the positioner, before the drive: the weir moves at the drive's
+        // rate once a target is taken; its cost is a staircase in the window (the commands are
+        // whole steps) with a narrow notch at the true one, so its first start is the scan of
+        // the potentiometer, then a grid by fourfold from twice its noise; its difference step
+        // is that noise (1 % of the box)
+        Effect::new(
+            EffectKind::DeadZone,
+            "drive positioner (in-position window on the command)",
+            "input",
+            vec![p("positioner_band_mm", "mm", 0.0, 0.0, 1.0).with_fd_step(0.01)],
+        )
+        .at_site("positioner")
+        .with_starts(
+            cx.positioner_start_mm
+                .into_iter()
+                .chain([0.02, 0.08, 0.32])
+                .map(|b| vec![b])
+                .collect(),
+        ),
         // null: above every speed the drive reaches
         Effect::new(
             EffectKind::MissedSteps,

@@ -155,7 +155,7 @@ impl Flume {
         let (rate, ramp) = self.drive.nominal();
         let mut speeds: Vec<f64> = Vec::new();
         for (x, ex) in self.exps.iter().enumerate() {
-            let crest = self.drive.crest_mm(x, ex, rate, ramp);
+            let crest = self.drive.crest_mm(x, ex, rate, ramp, 0.0);
             let dt = ex.dt_s(0);
             speeds.extend(crest.windows(2).map(|w| (w[1] - w[0]).abs() / dt));
         }
@@ -191,6 +191,14 @@ impl Flume {
             inlet_max_cm,
             sea_max_cm,
             speeds_mm_s: [q(1.0).max(1e-3), q(0.99), q(0.9), q(0.7)],
+            positioner_start_mm: self
+                .present
+                .pot
+                .then(|| {
+                    let ex = self.exps.first()?;
+                    self.drive.window_start_mm(ex, &ex.y[1], 1.0)
+                })
+                .flatten(),
             inlet_stiffness_m_per_s2: G_M_S2
                 * self.consts.inlet_area_m2
                 * (1.0 / self.consts.sea_area_m2 + 1.0 / self.consts.lagoon_area_m2),
@@ -216,6 +224,7 @@ fn apply(eff: &Effect, th: &[f64], e: &mut FlumeEffects) {
     match (eff.kind, eff.site) {
         (EffectKind::Backlash, _) => e.backlash_mm = th[0],
         (EffectKind::TransportDelay, _) => e.delay_s = th[0],
+        (EffectKind::DeadZone, "positioner") => e.positioner_band_mm = th[0],
         (EffectKind::DeadZone, _) => e.dead_zone_mm = th[0],
         (EffectKind::MissedSteps, _) => e.missed_above_mm_s = th[0],
         (EffectKind::SensorOffset, "pot") => e.pot_offset_mm += th[0],
@@ -542,7 +551,10 @@ impl Rig for Flume {
         out.resize(self.exps.len(), Vec::new());
         for (x, ex) in self.exps.iter().enumerate() {
             let dt = ex.dt_s(0);
-            let mut crest = self.drive.crest_mm(x, ex, u.rate, u.ramp_s).to_vec();
+            let mut crest = self
+                .drive
+                .crest_mm(x, ex, u.rate, u.ramp_s, e.positioner_band_mm)
+                .to_vec();
             crest_effects(&mut crest, e, dt);
             let mut lv = (*self.levels_cached(x, &u, effects, th, &crest)?).clone();
             e.seiche.add_to(&mut lv.sea_cm, &lv.weir_q, dt);
