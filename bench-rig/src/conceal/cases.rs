@@ -129,8 +129,17 @@ pub enum Hidden {
         /// mode).
         probe_x_m: f64,
     },
-    /// Nuisance: the whole plant is `plant_emulator::Plant` on the Saint-Venant model file.
+    /// Under the floor: the whole plant is `plant_emulator::Plant` on the Saint-Venant model
+    /// file (its travel time and channel modes; at this flume's tide they leave the noise once
+    /// the marked fields are recalibrated, docs/diagnosis.md).
     SaintVenant,
+    /// Nuisance: the potentiometer's scale is off by this fraction, `reading = (1 + e) travel +
+    /// offset` (a one-point calibration, at the lower end stop, as the model file's comment
+    /// says, leaves the gain unchecked); the library's potentiometer has an offset and no gain.
+    PotScale {
+        /// Relative scale error e \[-\].
+        error: f64,
+    },
     /// Nuisance: the weir follows the screw through a compliant coupling (period \[s\], damping).
     CompliantCoupling {
         /// Natural period of the weir on the coupling \[s\].
@@ -149,8 +158,13 @@ pub enum Role {
     OtherPlace,
     /// Drift only.
     Null,
-    /// A model-form difference outside the diagnosis's library.
+    /// A model-form difference outside the diagnosis's library that leaves a channel above the
+    /// noise: the right answer is "a mismatch the library does not explain".
     Nuisance,
+    /// A model-form difference outside the library whose footprint the recalibration of the
+    /// marked fields takes under the noise floor: the right answer is nothing named (a
+    /// mismatch reported there would be a false alarm).
+    UnderTheFloor,
 }
 
 /// The pulse generator's acceleration.
@@ -231,6 +245,8 @@ pub struct Effects {
     pub sea_probe: ProbeEffects,
     /// Potentiometer offset \[mm\].
     pub pot_offset_mm: f64,
+    /// Potentiometer scale error \[-\] (0 = none).
+    pub pot_scale_error: f64,
 }
 
 impl Effects {
@@ -286,6 +302,7 @@ impl Hidden {
             Hidden::CompliantCoupling { period_s, zeta } => {
                 e.weir.coupling = Some((period_s, zeta))
             }
+            Hidden::PotScale { error } => e.pot_scale_error = error,
         }
         e
     }
@@ -320,5 +337,6 @@ pub fn role_name(r: Role) -> &'static str {
         Role::OtherPlace => "other place",
         Role::Null => "null",
         Role::Nuisance => "nuisance",
+        Role::UnderTheFloor => "under the floor",
     }
 }

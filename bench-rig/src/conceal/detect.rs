@@ -9,7 +9,7 @@
 //! size that reaches `NEEDED` ends the ladder: sizes above it are not tried (the table says
 //! "not tried"), which assumes that a larger effect is not harder to name.
 //!
-//! The seeds ([`seeds`]) are disjoint from the suite's (1101..=1124), so the suite's own
+//! The seeds ([`seeds`]) are disjoint from the suite's (1101..=1125), so the suite's own
 //! recordings are never among them.
 
 use std::path::Path;

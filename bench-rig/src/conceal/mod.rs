@@ -339,6 +339,7 @@ fn build_loop(b: &Bench, case: &Case, level0_cm: f64) -> Result<(Loop, i64), Con
         sea: probe(e.sea_probe, &k.probe_sea, Stream::SeaProbe, s0),
         pot: Pot::new(
             e.pot_offset_mm,
+            e.pot_scale_error,
             White::new(k.weir_pot.sigma, rng(case.seed, Stream::Pot)),
             k.weir_pot.resolution,
         ),

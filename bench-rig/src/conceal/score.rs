@@ -54,7 +54,7 @@ pub fn expected(c: &Case) -> &'static str {
         "sea-probe-offset" => "sensor offset at sea",
         "sea-probe-lag" => "sensor lag at sea",
         _ => match c.role {
-            Role::Null => "nothing",
+            Role::Null | Role::UnderTheFloor => "nothing",
             _ => "unexplained",
         },
     }
@@ -98,14 +98,16 @@ mod tests {
         assert!(!is_right(&b, "nothing"));
         let n = case_named("null-1", 1.0).unwrap();
         assert!(is_right(&n, "nothing") && !is_right(&n, "backlash"));
-        let sv = case_named("saint-venant", 1.0).unwrap();
-        assert!(is_right(&sv, "unexplained"));
+        let ps = case_named("pot-scale", 1.0).unwrap();
+        assert!(is_right(&ps, "unexplained"));
         assert!(is_right(
-            &sv,
+            &ps,
             "transport delay at command -> drive (unexplained)"
         ));
-        assert!(!is_right(&sv, "transport delay at command -> drive"));
-        assert!(!is_right(&sv, "nothing"));
+        assert!(!is_right(&ps, "transport delay at command -> drive"));
+        assert!(!is_right(&ps, "nothing"));
+        let sv = case_named("saint-venant", 1.0).unwrap();
+        assert!(is_right(&sv, "nothing") && !is_right(&sv, "unexplained"));
         let o = case_named("inlet-probe-offset", 1.0).unwrap();
         let alias =
             "sensor offset at sea level probe (ambiguous with sensor offset at inlet level probe)";

@@ -88,15 +88,20 @@ impl Probe {
 #[derive(Clone, Debug)]
 pub struct Pot {
     offset_mm: f64,
+    scale_error: f64,
     noise: White,
     resolution_mm: f64,
 }
 
 impl Pot {
-    /// A potentiometer with an offset (hidden, 0 for none), noise and resolution.
-    pub fn new(offset_mm: f64, noise: White, resolution_mm: f64) -> Pot {
+    /// A potentiometer with an offset \[mm\] and a scale error \[-\] (hidden, 0 for none),
+    /// noise and resolution: `reading = (1 + e) travel + offset + noise`, quantised. Units: mm.
+    /// Valid over the travel the potentiometer covers. Source: a linear potentiometer's gain
+    /// and offset, e.g. Bentley (2005), "Principles of measurement systems", 2.1.
+    pub fn new(offset_mm: f64, scale_error: f64, noise: White, resolution_mm: f64) -> Pot {
         Pot {
             offset_mm,
+            scale_error,
             noise,
             resolution_mm,
         }
@@ -105,7 +110,7 @@ impl Pot {
     /// The reading \[mm\] with the weir at `weir_mm` of travel.
     pub fn read(&mut self, weir_mm: f64) -> f64 {
         quantise(
-            weir_mm + self.offset_mm + self.noise.next_sample(),
+            (1.0 + self.scale_error) * weir_mm + self.offset_mm + self.noise.next_sample(),
             self.resolution_mm,
         )
     }

@@ -90,6 +90,9 @@ pub fn ladder(h: &Hidden) -> Option<Vec<Hidden>> {
         ]
         .map(|(period_s, zeta)| H::CompliantCoupling { period_s, zeta })
         .to_vec(),
+        H::PotScale { .. } => [0.00125, 0.0025, 0.005, 0.01]
+            .map(|error| H::PotScale { error })
+            .to_vec(),
         H::None | H::SaintVenant => return None,
     };
     Some(v)
@@ -125,6 +128,7 @@ pub fn size(h: &Hidden) -> String {
         H::Seiche { length_m, zeta, .. } => format!("{length_m} m, damping {zeta}"),
         H::SaintVenant => "the channel plant".into(),
         H::CompliantCoupling { period_s, zeta } => format!("{period_s} s, damping {zeta}"),
+        H::PotScale { error } => format!("scale {:+} %", 100.0 * error),
     }
 }
 

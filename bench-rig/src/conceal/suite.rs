@@ -27,12 +27,12 @@ type Row = (
 pub fn suite(duration_s: f64) -> Vec<Case> {
     use Hidden as H;
     use Ramp::{None as NoRamp, Times};
-    use Role::{Effect, Nuisance, Null, OtherPlace};
+    use Role::{Effect, Nuisance, Null, OtherPlace, UnderTheFloor};
     #[rustfmt::skip]
-    let rows: [Row; 24] = [
+    let rows: [Row; 25] = [
         ("backlash", Effect, H::Backlash { play_mm: 0.00625 }, [0.02, -0.03, 0.01], 0.02, Times(0.5), 5e-4, 0.6, 3e-3),
         ("transport-delay", Effect, H::TransportDelay { delay_s: 0.01875 }, [-0.03, 0.02, 0.02], -0.03, NoRamp, 1e-3, 0.7, 4e-3),
-        ("dead-band", Effect, H::DeadBand { band_steps: 8000.0 }, [0.01, 0.03, -0.02], 0.04, Times(1.5), 2e-3, 0.5, 2e-3),
+        ("dead-band", Effect, H::DeadBand { band_steps: 500.0 }, [0.01, 0.03, -0.02], 0.04, Times(1.5), 2e-3, 0.5, 2e-3),
         ("missed-steps", Effect, H::MissedSteps { above_mm_s: 0.8 }, [-0.02, -0.01, 0.03], -0.02, Times(0.7), 1e-3, 0.8, 5e-3),
         ("inlet-probe-offset", Effect, H::ProbeOffset { at: ProbeAt::Inlet, offset_cm: 0.06 }, [0.03, 0.01, -0.01], 0.01, NoRamp, 5e-4, 0.65, 3e-3),
         ("inlet-probe-lag", Effect, H::ProbeLag { at: ProbeAt::Inlet, tau_s: 0.5 }, [-0.01, -0.03, -0.02], -0.04, Times(2.0), 1e-3, 0.55, 6e-3),
@@ -52,8 +52,9 @@ pub fn suite(duration_s: f64) -> Vec<Case> {
         ("null-1", Null, H::None, [0.02, -0.02, 0.03], 0.03, Times(0.5), 1e-3, 0.6, 4e-3),
         ("null-2", Null, H::None, [-0.03, 0.02, -0.02], -0.02, NoRamp, 5e-4, 0.75, 3e-3),
         ("null-3", Null, H::None, [0.01, 0.03, 0.02], 0.01, Times(2.0), 2e-3, 0.5, 5e-3),
-        ("saint-venant", Nuisance, H::SaintVenant, [-0.02, 0.01, -0.03], -0.01, Times(0.7), 1e-3, 0.7, 3e-3),
+        ("saint-venant", UnderTheFloor, H::SaintVenant, [-0.02, 0.01, -0.03], -0.01, Times(0.7), 1e-3, 0.7, 3e-3),
         ("compliant-coupling", Nuisance, H::CompliantCoupling { period_s: 1.0, zeta: 0.2 }, [0.02, -0.03, -0.01], 0.02, NoRamp, 1e-3, 0.6, 4e-3),
+        ("pot-scale", Nuisance, H::PotScale { error: 0.005 }, [-0.01, 0.02, 0.02], -0.02, Times(2.0), 2e-3, 0.7, 5e-3),
     ];
     rows.iter()
         .enumerate()

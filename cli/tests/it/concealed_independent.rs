@@ -102,7 +102,8 @@ fn the_null_cases_residual_against_the_plain_two_volume_loop_is_at_the_noise_lev
 
 /// Inside the loop the PI holds the inlet reading on the reference, so an effect anywhere in
 /// the loop shows most on the weir (the actuator: over five times its footprint on either
-/// probe); an effect on the sea probe or the potentiometer alone never reaches the loop.
+/// probe); an effect on the sea probe or the potentiometer alone (its offset, its scale) never
+/// reaches the loop.
 #[test]
 fn each_hidden_effect_moves_the_channel_it_should() {
     let b = bench();
@@ -140,6 +141,14 @@ fn each_hidden_effect_moves_the_channel_it_should() {
                     "{}: {u:?}",
                     c.name
                 );
+            }
+            // a reading of the weir, not the weir: never in the loop
+            Hidden::PotScale { .. } => {
+                assert!(
+                    u[0] == 0.0 && u[2] == 0.0 && u[1] > 1.0,
+                    "{}: {u:?}",
+                    c.name
+                )
             }
             // at every size, the smallest of the suite's a fraction of one noise unit
             _ => assert!(
@@ -417,15 +426,18 @@ fn the_diagnosis_names_12_of_14_hidden_effects_nothing_on_the_nulls_and_the_nuis
     };
     assert_eq!(count(Role::Effect), 14);
     assert!(count(Role::OtherPlace) >= 2 && count(Role::Null) == 3 && count(Role::Nuisance) == 2);
-    let (effects, nulls, nuisances) = (
+    assert_eq!(count(Role::UnderTheFloor), 1);
+    let (effects, nulls, nuisances, floor) = (
         right(Role::Effect),
         right(Role::Null),
         right(Role::Nuisance),
+        right(Role::UnderTheFloor),
     );
-    eprintln!("main effects right {effects}/14, nulls with nothing named {nulls}/3, nuisances unexplained {nuisances}/2");
+    eprintln!("main effects right {effects}/14, nulls with nothing named {nulls}/3, nuisances unexplained {nuisances}/2, under the floor with nothing named {floor}/1");
     assert!(effects >= 12, "{effects} of 14 main effects named right");
     assert_eq!(nulls, 3, "something was named on a null case");
     assert_eq!(nuisances, 2, "a nuisance was not reported as unexplained");
+    assert_eq!(floor, 1, "a difference under the noise floor was reported");
 }
 
 /// The inlet-probe offset of 0.1 cm (five times its calibration bound), first detectability

@@ -57,6 +57,9 @@ pub struct Flume {
     /// Free-run levels by the parameters they depend on (every parameter but the sensors'):
     /// a Jacobian column of a sensor parameter re-uses the hydraulics of the current point.
     levels_cache: std::sync::Mutex<Vec<LevelsEntry>>,
+    /// The positioner window the potentiometer points at (scanned once: it depends on the data
+    /// and the model file's drive only).
+    window_start: std::sync::OnceLock<Option<f64>>,
 }
 
 /// A cached level run: (parameter key, experiment, levels).
@@ -99,6 +102,7 @@ impl Flume {
             drive: DriveReplay::new(profile, plant.steps_per_mm()),
             substeps: substeps.max(1),
             levels_cache: std::sync::Mutex::new(Vec::with_capacity(LEVELS_CACHE)),
+            window_start: std::sync::OnceLock::new(),
         })
     }
 
@@ -191,14 +195,10 @@ impl Flume {
             inlet_max_cm,
             sea_max_cm,
             speeds_mm_s: [q(1.0).max(1e-3), q(0.99), q(0.9), q(0.7)],
-            positioner_start_mm: self
-                .present
-                .pot
-                .then(|| {
-                    let ex = self.exps.first()?;
-                    self.drive.window_start_mm(ex, &ex.y[1], 1.0)
-                })
-                .flatten(),
+            positioner_start_mm: *self.window_start.get_or_init(|| {
+                let ex = self.exps.first().filter(|_| self.present.pot)?;
+                self.drive.window_start_mm(ex, &ex.y[1], 1.0)
+            }),
             inlet_stiffness_m_per_s2: G_M_S2
                 * self.consts.inlet_area_m2
                 * (1.0 / self.consts.sea_area_m2 + 1.0 / self.consts.lagoon_area_m2),
@@ -595,7 +595,7 @@ impl Rig for Flume {
         let pot = mismatched.contains(&"weir_pot");
         let both = mismatched.contains(&"probe_inlet") && mismatched.contains(&"probe_sea");
         match channel {
-            "weir_pot" => "drive: the potentiometer reads the crest that the drive makes of the command (a pulse generator, coupling or lost motion unlike the model's)",
+            "weir_pot" => "drive or the potentiometer: it reads the crest that the drive makes of the command (a pulse generator, coupling or lost motion unlike the model's), or reads it with a gain or a linearity unlike the model's",
             _ if pot => "drive first: the crest is off, and the levels follow it",
             _ if both => "hydraulics: both probes disagree alike (a flow, a volume or a basin mode the model lacks)",
             "probe_inlet" if self.present.sea => "the inlet probe or the lagoon side (the sea probe agrees with the model)",
