@@ -1,11 +1,19 @@
 //! Speed of a whole diagnosis: Cascaded Tanks (target < 10 s; rungs chosen on uEst/yEst, yVal
-//! scored once as the untouched test) and, with `DIAG_BENCH_LONG=1`, a 2-hour flume recording
-//! at 10 Hz against the whole library (target < 60 s).
+//! scored once as the untouched test) and, with `DIAG_BENCH_LONG=1`, 2-hour flume recordings at
+//! 10 Hz against the whole library (target < 60 s): the own suite's backlash case, and the
+//! independent suite's cases named in `DIAG_BENCH_CASES` (comma-separated; default the slowest
+//! of the sweep in docs/diagnosis.md, "Speed").
 use bench_rig::conceal::own::{generate, suite};
 use criterion::{criterion_main, Criterion};
 use diagnosis::{diagnose, Request};
 use std::path::PathBuf;
 use std::time::Duration;
+
+/// The independent suite's slowest case at 2 hours in the sweep of docs/diagnosis.md ("Speed").
+const SLOWEST: &str = "inlet-probe-lag";
+
+/// All five columns of a concealed recording.
+const COLUMNS: &str = "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],weir_pot=weir_pot_mm[mm],probe_sea=probe_sea_cm[cm]";
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -33,11 +41,23 @@ fn tanks(c: &mut Criterion) {
         let req = Request::new(
             model,
             p,
-            "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],weir_pot=weir_pot_mm[mm],probe_sea=probe_sea_cm[cm]",
+            COLUMNS,
         );
         g.bench_function("flume 2 h at 10 Hz, whole library", |b| {
             b.iter(|| diagnose(&req).unwrap())
         });
+        let bench = bench_rig::conceal::Bench::embedded().unwrap();
+        let names = std::env::var("DIAG_BENCH_CASES").unwrap_or_else(|_| SLOWEST.into());
+        for name in names.split(',').filter(|n| !n.is_empty()) {
+            let case = bench_rig::conceal::suite::case_named(name, 7200.0).unwrap();
+            let p = std::env::temp_dir().join(format!("diag-bench-2h-{name}.csv"));
+            let rec = bench_rig::conceal::generate(&bench, &case).unwrap();
+            std::fs::write(&p, rec.to_csv()).unwrap();
+            let req = Request::new(root().join("models/padova-flume.toml"), p, COLUMNS);
+            g.bench_function(format!("independent {name}, 2 h at 10 Hz, whole library"), |b| {
+                b.iter(|| diagnose(&req).unwrap())
+            });
+        }
     }
     g.finish();
 }

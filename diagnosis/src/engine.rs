@@ -367,8 +367,10 @@ fn holding(base: &[Param], effects: &[Effect]) -> Vec<Param> {
     b
 }
 
-/// Fit `effects` warm-started from `from` (whose structure contains them plus possibly one
-/// more), returning the model and its held-out squared errors.
+/// Fit `effects` to convergence from `theta0` alone (a fitted model's values, with one effect
+/// more freed or one removed: a warm start, so the last effect's grid of starts, which the
+/// candidate's own fit already tried, is not searched again), returning the model and its
+/// held-out squared errors.
 fn refit(
     p: &Problem,
     base: &[Param],
@@ -376,7 +378,9 @@ fn refit(
     theta0: Vec<f64>,
     lm: LmOptions,
 ) -> Option<(FittedModel, Vec<f64>)> {
-    let m = p.fit(effects, &holding(base, effects), &theta0, lm).ok()?;
+    let m = p
+        .fit_from(effects, &holding(base, effects), &theta0, lm)
+        .ok()?;
     let r = p.residuals(effects, &m.theta).ok()?;
     Some((m, r.heldout_w2))
 }
@@ -518,8 +522,14 @@ pub fn ladder(p: &Problem, baseline: &FittedModel, o: EngineOptions) -> Result<C
             (zd < 2.0).then(|| second.0.effects.last().map(label).unwrap_or_default())
         });
         let (mut m, mut h2, z, gain) = passing.swap_remove(0);
+        // one fit at a time from here (a single re-check included): its Jacobian takes the
+        // threads
+        let alone = LmOptions {
+            threads: o.threads,
+            ..o.lm
+        };
         if base != full {
-            if let Some((jm, jh2)) = refit(p, &full, &m.effects, m.theta.clone(), o.lm) {
+            if let Some((jm, jh2)) = refit(p, &full, &m.effects, m.theta.clone(), alone) {
                 if jm.heldout_wmse.is_finite() {
                     (m, h2) = (jm, jh2);
                 }
@@ -534,6 +544,7 @@ pub fn ladder(p: &Problem, baseline: &FittedModel, o: EngineOptions) -> Result<C
                 break;
             }
             let idx: Vec<usize> = (0..n - 1).rev().collect();
+            let lm = if idx.len() == 1 { alone } else { o.lm };
             let without = par_map(&idx, o.threads, |&i| {
                 let off = effects::effect_offset(n_base, &m.effects, i);
                 let len = m.effects[i].params.len();
@@ -541,7 +552,7 @@ pub fn ladder(p: &Problem, baseline: &FittedModel, o: EngineOptions) -> Result<C
                 effs.remove(i);
                 let mut th = m.theta.clone();
                 th.drain(off..off + len);
-                refit(p, &base, &effs, th, o.lm)
+                refit(p, &base, &effs, th, lm)
             });
             for (&i, w) in idx.iter().zip(without) {
                 let Some((wm, wh2)) = w else { continue };

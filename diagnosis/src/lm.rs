@@ -22,6 +22,10 @@ pub struct LmOptions {
     /// Most residual evaluations (Jacobian columns and trial steps together): a fit far from
     /// any minimum, where the damping keeps rejecting steps, stops here instead of grinding.
     pub max_evaluations: usize,
+    /// Threads for a Jacobian's columns (1: in the caller's thread; more where the caller is
+    /// not itself one of several fits in parallel). The columns are independent evaluations,
+    /// so the result does not depend on it.
+    pub threads: usize,
 }
 
 impl Default for LmOptions {
@@ -30,6 +34,7 @@ impl Default for LmOptions {
             max_iterations: 30,
             rel_tol: 1e-6,
             max_evaluations: 400,
+            threads: 1,
         }
     }
 }
@@ -74,11 +79,12 @@ pub fn fit<F>(
     opts: LmOptions,
 ) -> Result<LmFit, SimError>
 where
-    F: Fn(&[f64], &mut Vec<f64>) -> Result<(), SimError>,
+    F: Fn(&[f64], &mut Vec<f64>) -> Result<(), SimError> + Sync,
 {
-    let evals = std::cell::Cell::new(0usize);
+    use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+    let evals = AtomicUsize::new(0);
     let residual = |th: &[f64], out: &mut Vec<f64>| {
-        evals.set(evals.get() + 1);
+        evals.fetch_add(1, Relaxed);
         residual(th, out)
     };
     let Bounds { lo, hi, free, .. } = b;
@@ -98,10 +104,10 @@ where
     let mut rt = Vec::with_capacity(n);
     let width = |i: usize| (hi[i] - lo[i]).abs().max(1e-12);
     for _ in 0..opts.max_iterations {
-        if k == 0 || evals.get() + k > opts.max_evaluations {
+        if k == 0 || evals.load(Relaxed) + k > opts.max_evaluations {
             break;
         }
-        jacobian(&residual, &theta, &r, &idx, b, &mut jac, &mut rt)?;
+        jacobian(&residual, &theta, &r, &idx, b, &mut jac, opts.threads)?;
         let jtj = jac.transpose() * &jac;
         let jtr = jac.transpose() * DVector::from_column_slice(&r);
         let mut improved = false;
@@ -141,7 +147,7 @@ where
         }
     }
     let (std_err, corr) = if k > 0 && n > k {
-        jacobian(&residual, &theta, &r, &idx, b, &mut jac, &mut rt)?;
+        jacobian(&residual, &theta, &r, &idx, b, &mut jac, opts.threads)?;
         covariance(&jac, &theta, &idx, lo, hi, cost / (n - k) as f64)
     } else {
         let nt = theta.len();
@@ -153,7 +159,7 @@ where
         n,
         std_err,
         corr,
-        evaluations: evals.get(),
+        evaluations: evals.load(Relaxed),
     })
 }
 
@@ -203,7 +209,9 @@ fn covariance(
     (std_err, corr)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// Forward-difference Jacobian of `residual` at `theta` (residual `r` there) over the free
+/// parameters `idx`, a column per parameter (step: `fd_step` of the box width, or of the value
+/// for the default 1e-6; inward at the upper bound), the columns on up to `threads` threads.
 fn jacobian<F>(
     residual: &F,
     theta: &[f64],
@@ -211,16 +219,15 @@ fn jacobian<F>(
     idx: &[usize],
     b: Bounds<'_>,
     jac: &mut DMatrix<f64>,
-    rt: &mut Vec<f64>,
+    threads: usize,
 ) -> Result<(), SimError>
 where
-    F: Fn(&[f64], &mut Vec<f64>) -> Result<(), SimError>,
+    F: Fn(&[f64], &mut Vec<f64>) -> Result<(), SimError> + Sync,
 {
     let Bounds {
         lo, hi, fd_step, ..
     } = b;
-    let mut t = theta.to_vec();
-    for (d, &i) in idx.iter().enumerate() {
+    let column = |&i: &usize| -> Result<(f64, Vec<f64>), SimError> {
         let w = (hi[i] - lo[i]).abs().max(1e-12);
         let rel = fd_step.get(i).copied().unwrap_or(1e-6);
         let mut h = if rel > 1e-6 {
@@ -231,12 +238,18 @@ where
         if theta[i] + h > hi[i] {
             h = -h;
         }
+        let mut t = theta.to_vec();
         t[i] = theta[i] + h;
-        residual(&t, rt)?;
+        let mut rt = Vec::with_capacity(r.len());
+        residual(&t, &mut rt)?;
+        Ok((h, rt))
+    };
+    let cols = crate::par::par_map(idx, threads, column);
+    for (d, c) in cols.into_iter().enumerate() {
+        let (h, rt) = c?;
         for (row, (a, b)) in rt.iter().zip(r).enumerate() {
             jac[(row, d)] = (a - b) / h;
         }
-        t[i] = theta[i];
     }
     Ok(())
 }

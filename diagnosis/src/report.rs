@@ -9,6 +9,7 @@ use serde::Serialize;
 use crate::effects::Effect;
 use crate::engine::{self, EngineOptions, FittedModel, Rung};
 use crate::error::DiagnoseError;
+use crate::lm::LmOptions;
 use crate::localise::{self, ChannelLocalisation};
 use crate::model::Rig;
 use crate::noise::{self, NoiseEstimate};
@@ -338,11 +339,16 @@ pub fn build(
     let mut p = Problem::new(rig);
     let opts = EngineOptions::default();
     // recalibrate, measure each channel's noise on what is left, weight by it, recalibrate again
-    let first = engine::recalibrate(&p, opts.lm)?;
+    // the recalibrations are one fit at a time: their Jacobians take the threads
+    let lm = LmOptions {
+        threads: opts.threads,
+        ..opts.lm
+    };
+    let first = engine::recalibrate(&p, lm)?;
     let noise = estimate_noise(rig, &p.residuals(&[], &first.theta)?);
     p.reweight(&noise.iter().map(|n| n.sigma).collect::<Vec<_>>());
     let base = rig.base_params();
-    let baseline = p.fit(&[], &base, &first.theta, opts.lm)?;
+    let baseline = p.fit(&[], &base, &first.theta, lm)?;
     let base_res = p.residuals(&[], &baseline.theta)?;
     let localisation = localise_all(rig, &p, &base_res);
     let (ladder, last_round) = engine::ladder(&p, &baseline, opts)?;

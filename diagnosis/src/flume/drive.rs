@@ -52,9 +52,16 @@ impl DriveReplay {
     }
 
     /// The positioner window [mm] of [`scan_window`] on experiment `ex`'s training samples of
-    /// the potentiometer `pot_mm` (up to `max_mm`, at a resolution of 2 steps), the drive
-    /// taken at rest a move's time at the model file's top rate plus two ramps after a target.
-    pub fn window_start_mm(&self, ex: &Experiment, pot_mm: &[f64], max_mm: f64) -> Option<f64> {
+    /// the potentiometer `pot_mm` (up to `max_mm`, at a resolution of 2 steps, on `threads`
+    /// threads), the drive taken at rest a move's time at the model file's top rate plus two
+    /// ramps after a target.
+    pub fn window_start_mm(
+        &self,
+        ex: &Experiment,
+        pot_mm: &[f64],
+        max_mm: f64,
+        threads: usize,
+    ) -> Option<f64> {
         let (rate, ramp_s) = self.nominal();
         let pot: Vec<f64> = pot_mm
             .iter()
@@ -69,6 +76,7 @@ impl DriveReplay {
             2.0,
             ex.dt_s(0),
             |b| b / rate.max(1.0) + 2.0 * ramp_s,
+            threads,
         )
     }
 
@@ -141,21 +149,21 @@ pub fn positioner_targets(u: &[f64], band_steps: f64) -> Vec<i64> {
 }
 
 /// How well a positioner window of `band_steps` explains the potentiometer `pot_mm` on the
-/// commands `u` \[steps\]: the variance of `pot - held / steps_per_mm` over the samples at which
-/// the drive has been at rest for `settle(band)` samples since the last target it took (the
+/// whole-step commands `u`: the variance of `pot - held / steps_per_mm` over the samples at
+/// which the drive has been at rest for `settle` samples since the last target it took (the
 /// offset drops out with the mean). `None` when fewer than a twentieth of the samples are at
 /// rest. Cheap (no replay): what [`scan_window`] ranks windows by.
 fn window_score(
-    u: &[f64],
+    u: &[i64],
     pot_mm: &[f64],
     steps_per_mm: f64,
     band_steps: f64,
     settle: usize,
 ) -> Option<f64> {
-    let mut held = u.first()?.round() as i64;
+    let mut held = *u.first()?;
     let mut since = 0usize;
     let (mut n, mut s1, mut s2) = (0usize, 0.0, 0.0);
-    for (k, (&c, &p)) in u.iter().zip(pot_mm).enumerate() {
+    for (k, (&t, &p)) in u.iter().zip(pot_mm).enumerate() {
         // the potentiometer at k reads the crest before command k acts
         if k > 0 && since >= settle && p.is_finite() {
             let d = p - held as f64 / steps_per_mm;
@@ -163,7 +171,6 @@ fn window_score(
             s1 += d;
             s2 += d * d;
         }
-        let t = c.round() as i64;
         if (t - held).abs() as f64 > band_steps {
             held = t;
             since = 0;
@@ -179,12 +186,13 @@ fn window_score(
 }
 
 /// The positioner window [mm] that best explains the potentiometer, scanned over every
-/// `resolution_steps` from one resolution up to `max_mm`: the window's free-run cost is flat
-/// almost everywhere and drops only within a few tens of steps of the true window (the held
-/// target is a discrete state the free run must reproduce decision for decision), so no
-/// gradient finds it and a start must land inside that notch. The drive is taken at rest
-/// `settle_s(band)` \[s\] after a target is taken (sample time `dt_s`). `None` when no window
-/// leaves enough samples at rest.
+/// `resolution_steps` from one resolution up to `max_mm` on `threads` threads: the window's
+/// free-run cost is flat almost everywhere and drops only within a few tens of steps of the
+/// true window (the held target is a discrete state the free run must reproduce decision for
+/// decision), so no gradient finds it and a start must land inside that notch. The drive is
+/// taken at rest `settle_s(band)` \[s\] after a target is taken (sample time `dt_s`). `None`
+/// when no window leaves enough samples at rest.
+#[allow(clippy::too_many_arguments)]
 pub fn scan_window(
     u: &[f64],
     pot_mm: &[f64],
@@ -192,16 +200,27 @@ pub fn scan_window(
     max_mm: f64,
     resolution_steps: f64,
     dt_s: f64,
-    settle_s: impl Fn(f64) -> f64,
+    settle_s: impl Fn(f64) -> f64 + Sync,
+    threads: usize,
 ) -> Option<f64> {
+    let whole: Vec<i64> = u.iter().map(|v| v.round() as i64).collect();
     let top = (max_mm * steps_per_mm / resolution_steps).floor() as usize;
-    (1..=top)
-        .filter_map(|i| {
-            let b = i as f64 * resolution_steps;
-            let settle = (settle_s(b) / dt_s.max(1e-9)).ceil() as usize + 1;
-            window_score(u, pot_mm, steps_per_mm, b, settle).map(|s| (b, s))
-        })
-        .min_by(|a, b| a.1.total_cmp(&b.1))
+    let chunks: Vec<(usize, usize)> = (1..=top)
+        .step_by(256)
+        .map(|a| (a, (a + 255).min(top)))
+        .collect();
+    let best = crate::par::par_map(&chunks, threads, |&(a, z)| {
+        (a..=z)
+            .filter_map(|i| {
+                let b = i as f64 * resolution_steps;
+                let settle = (settle_s(b) / dt_s.max(1e-9)).ceil() as usize + 1;
+                window_score(&whole, pot_mm, steps_per_mm, b, settle).map(|s| (b, s))
+            })
+            .min_by(|x, y| x.1.total_cmp(&y.1))
+    });
+    best.into_iter()
+        .flatten()
+        .min_by(|x, y| x.1.total_cmp(&y.1))
         .map(|(b, _)| b / steps_per_mm)
 }
 
@@ -237,7 +256,7 @@ mod tests {
             // instrument: the window moves the weir differently from taking every command
             let every = positioner_targets(&u, 0.0);
             assert!(held.iter().zip(&every).filter(|(a, b)| a != b).count() > 1000);
-            let found = scan_window(&u, &pot, spm, 1.0, 2.0, 0.1, |_| 0.0).unwrap();
+            let found = scan_window(&u, &pot, spm, 1.0, 2.0, 0.1, |_| 0.0, 2).unwrap();
             assert!(
                 (found * spm - band).abs() <= 4.0,
                 "window {band} steps, found {} steps",

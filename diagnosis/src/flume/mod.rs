@@ -65,6 +65,9 @@ pub struct Flume {
 /// A cached level run: (parameter key, experiment, levels).
 type LevelsEntry = (Vec<u64>, usize, std::sync::Arc<Levels>);
 
+/// Threads of the positioner window's scan (the engine's default).
+const SCAN_THREADS: usize = 2;
+
 /// Most cached level runs (a handful per thread).
 const LEVELS_CACHE: usize = 8;
 
@@ -197,7 +200,7 @@ impl Flume {
             speeds_mm_s: [q(1.0).max(1e-3), q(0.99), q(0.9), q(0.7)],
             positioner_start_mm: *self.window_start.get_or_init(|| {
                 let ex = self.exps.first().filter(|_| self.present.pot)?;
-                self.drive.window_start_mm(ex, &ex.y[1], 1.0)
+                self.drive.window_start_mm(ex, &ex.y[1], 1.0, SCAN_THREADS)
             }),
             inlet_stiffness_m_per_s2: G_M_S2
                 * self.consts.inlet_area_m2
