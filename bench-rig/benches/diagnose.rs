@@ -38,11 +38,7 @@ fn tanks(c: &mut Criterion) {
         let case = &suite(7200.0)[0];
         let p = std::env::temp_dir().join("diag-bench-2h.csv");
         std::fs::write(&p, generate(&text, case).unwrap().to_csv()).unwrap();
-        let req = Request::new(
-            model,
-            p,
-            COLUMNS,
-        );
+        let req = Request::new(model, p, COLUMNS);
         g.bench_function("flume 2 h at 10 Hz, whole library", |b| {
             b.iter(|| diagnose(&req).unwrap())
         });
@@ -54,9 +50,10 @@ fn tanks(c: &mut Criterion) {
             let rec = bench_rig::conceal::generate(&bench, &case).unwrap();
             std::fs::write(&p, rec.to_csv()).unwrap();
             let req = Request::new(root().join("models/padova-flume.toml"), p, COLUMNS);
-            g.bench_function(format!("independent {name}, 2 h at 10 Hz, whole library"), |b| {
-                b.iter(|| diagnose(&req).unwrap())
-            });
+            g.bench_function(
+                format!("independent {name}, 2 h at 10 Hz, whole library"),
+                |b| b.iter(|| diagnose(&req).unwrap()),
+            );
         }
     }
     g.finish();

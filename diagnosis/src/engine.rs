@@ -470,6 +470,12 @@ pub fn ladder(p: &Problem, baseline: &FittedModel, o: EngineOptions) -> Result<C
         };
         order.sort_by(|&a, &b| cost(a).total_cmp(&cost(b)));
         order.truncate(o.polish);
+        // the polishes run `threads` at a time and their Jacobians on `threads` threads each:
+        // fits differ tenfold in cost, and the last one would otherwise run alone on one core
+        let nested = LmOptions {
+            threads: o.threads,
+            ..o.lm
+        };
         let polished = par_map(&order, o.threads, |&i| {
             let mut effs = current.effects.clone();
             effs.push(todo[i].clone());
@@ -481,7 +487,7 @@ pub fn ladder(p: &Problem, baseline: &FittedModel, o: EngineOptions) -> Result<C
             } else {
                 &base
             };
-            let m = p.fit_from(&effs, &holding(b, &effs), &start, o.lm).ok()?;
+            let m = p.fit_from(&effs, &holding(b, &effs), &start, nested).ok()?;
             let r = p.residuals(&effs, &m.theta).ok()?;
             Some((m, r.heldout_w2))
         });

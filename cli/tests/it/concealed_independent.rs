@@ -302,6 +302,26 @@ fn diagnose_case(b: &Bench, c: &Case, dir: &std::path::Path) -> Report {
     r
 }
 
+/// `c` on the first of its detectability seeds (one the suite does not use), diagnosed in a
+/// folder of its own that is removed afterwards.
+fn diagnose_on_a_fresh_seed(c: &mut Case) -> Report {
+    let dir = std::env::temp_dir().join(format!("conceal-{}-{}", c.name, std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    c.seed = bench_rig::conceal::detect::seeds(c)[0];
+    let r = diagnose_case(&bench(), c, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    r
+}
+
+/// The final model's fitted parameter called `name`.
+fn fitted<'a>(r: &'a Report, name: &str) -> &'a diagnosis::engine::Fitted {
+    r.final_model()
+        .params
+        .iter()
+        .find(|p| p.name == name)
+        .unwrap_or_else(|| panic!("{name} is not reported"))
+}
+
 fn print_matrix(results: &[(Case, String, f64)]) {
     let mut families: Vec<&str> = results.iter().map(|(c, _, _)| expected(c)).collect();
     families.dedup();
@@ -570,17 +590,12 @@ fn a_potentiometer_offset_beyond_its_bound_is_fitted_with_its_field_held_on_the_
 /// estimate is beyond its validity there (else the rule was never exercised).
 #[test]
 fn a_weir_ringing_on_a_compliant_coupling_is_unexplained_not_named_backlash() {
-    let b = bench();
-    let dir = std::env::temp_dir().join(format!("conceal-ringing-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
     let mut c = case("compliant-coupling", 1440.0);
     c.hidden = Hidden::CompliantCoupling {
         period_s: 4.0,
         zeta: 0.05,
     };
-    c.seed = bench_rig::conceal::detect::seeds(&c)[0];
-    let r = diagnose_case(&b, &c, &dir);
-    let _ = std::fs::remove_dir_all(&dir);
+    let r = diagnose_on_a_fresh_seed(&mut c);
     let pot = r
         .channel_fit
         .iter()
@@ -600,23 +615,13 @@ fn a_weir_ringing_on_a_compliant_coupling_is_unexplained_not_named_backlash() {
 /// is visible, the final model's held-out error well under the recalibrated baseline's.
 #[test]
 fn an_inlet_water_column_is_named_inlet_inertia_with_its_length_not_a_probe_lag() {
-    let b = bench();
-    let dir = std::env::temp_dir().join(format!("conceal-inertia-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
     let mut c = case("inlet-inertia", 1440.0);
     assert_eq!(c.hidden, Hidden::InletInertia { column_m: 2.0 });
-    c.seed = bench_rig::conceal::detect::seeds(&c)[0];
-    let r = diagnose_case(&b, &c, &dir);
-    let _ = std::fs::remove_dir_all(&dir);
+    let r = diagnose_on_a_fresh_seed(&mut c);
     let gain = 1.0 - r.final_model().heldout_wmse / r.baseline.heldout_wmse;
     assert!(gain > 0.1, "the instrument: held-out gain {gain}");
     assert!(is_right(&c, &outcome(&r)), "{}", outcome(&r));
-    let column = r
-        .final_model()
-        .params
-        .iter()
-        .find(|p| p.name == "inlet_column_m")
-        .expect("the column's length is reported");
+    let column = fitted(&r, "inlet_column_m");
     assert!(
         (column.value - 2.0).abs() < 0.2 && column.ci95[0] > 0.0,
         "{column:?}"
@@ -631,16 +636,11 @@ fn an_inlet_water_column_is_named_inlet_inertia_with_its_length_not_a_probe_lag(
 /// before, is still a candidate that beats the baseline.
 #[test]
 fn a_positioner_dead_band_is_named_a_dead_zone_at_the_positioner_not_backlash() {
-    let b = bench();
-    let dir = std::env::temp_dir().join(format!("conceal-deadband-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
     let mut c = case("dead-band", 1440.0);
     let Hidden::DeadBand { band_steps } = c.hidden else {
         panic!("{:?}", c.hidden)
     };
-    c.seed = bench_rig::conceal::detect::seeds(&c)[0];
-    let r = diagnose_case(&b, &c, &dir);
-    let _ = std::fs::remove_dir_all(&dir);
+    let r = diagnose_on_a_fresh_seed(&mut c);
     let rung = r.first_named().expect("a rung");
     assert!(
         rung.candidates
@@ -651,12 +651,7 @@ fn a_positioner_dead_band_is_named_a_dead_zone_at_the_positioner_not_backlash() 
     );
     assert!(is_right(&c, &outcome(&r)), "{}", outcome(&r));
     assert!(rung.added.contains("positioner"), "{}", rung.added);
-    let w = r
-        .final_model()
-        .params
-        .iter()
-        .find(|p| p.name == "positioner_band_mm")
-        .expect("the window is reported");
+    let w = fitted(&r, "positioner_band_mm");
     assert!(
         (w.value * 20_000.0 - band_steps).abs() < 0.02 * band_steps,
         "{w:?} against {band_steps} steps"
