@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 /// The independent suite's slowest case at 2 hours in the sweep of docs/diagnosis.md ("Speed").
-const SLOWEST: &str = "inlet-probe-lag";
+const SLOWEST: &str = "sea-spill";
 
 /// All five columns of a concealed recording.
 const COLUMNS: &str = "t=t_s[s],u=u_steps[steps],probe_inlet=probe_inlet_cm[cm],weir_pot=weir_pot_mm[mm],probe_sea=probe_sea_cm[cm]";

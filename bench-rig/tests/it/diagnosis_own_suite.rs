@@ -127,7 +127,7 @@ fn run_suite(seed_offset: u64) {
 }
 
 /// Timing of a 2-hour recording at 10 Hz against the whole library (the criterion bench
-/// `DIAG_BENCH_LONG=1 cargo bench -p diagnosis` measures the same); run with `--ignored`.
+/// `DIAG_BENCH_LONG=1 cargo bench -p bench-rig --bench diagnose` measures the same); run with `--ignored`.
 #[test]
 #[ignore]
 fn two_hour_recording_wall_time() {
