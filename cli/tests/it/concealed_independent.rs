@@ -631,9 +631,10 @@ fn an_inlet_water_column_is_named_inlet_inertia_with_its_length_not_a_probe_lag(
 /// Regression (the library's dead zone acted on the crest after the drive, and a window's
 /// free-run cost is flat but for a notch a few tens of steps wide at the true window, which no
 /// finite-difference fit finds: a positioner's 8000-step window was named backlash with the
-/// potentiometer left at 6 noise units): the window, on a seed the suite does not use, is named
-/// a dead zone at the positioner with its width. Instrument: backlash, the alias that won
-/// before, is still a candidate that beats the baseline.
+/// potentiometer left at 6 noise units): the suite's window (500 steps since the detectability
+/// table), on a seed the suite does not use, is named a dead zone at the positioner with its
+/// width. Instrument: backlash, the alias that won before, is still a candidate that beats the
+/// baseline.
 #[test]
 fn a_positioner_dead_band_is_named_a_dead_zone_at_the_positioner_not_backlash() {
     let mut c = case("dead-band", 1440.0);
@@ -652,8 +653,9 @@ fn a_positioner_dead_band_is_named_a_dead_zone_at_the_positioner_not_backlash() 
     assert!(is_right(&c, &outcome(&r)), "{}", outcome(&r));
     assert!(rung.added.contains("positioner"), "{}", rung.added);
     let w = fitted(&r, "positioner_band_mm");
+    // to within the notch the window's cost has at the true value (a few tens of steps)
     assert!(
-        (w.value * 20_000.0 - band_steps).abs() < 0.02 * band_steps,
+        (w.value * 20_000.0 - band_steps).abs() < 0.05 * band_steps,
         "{w:?} against {band_steps} steps"
     );
 }
