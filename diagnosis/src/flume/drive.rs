@@ -51,7 +51,7 @@ impl DriveReplay {
         )
     }
 
-    /// The positioner window [mm] of [`scan_window`] on experiment `ex`'s training samples of
+    /// The positioner window \[mm\] of [`scan_window`] on experiment `ex`'s training samples of
     /// the potentiometer `pot_mm` (up to `max_mm`, at a resolution of 2 steps, on `threads`
     /// threads), the drive taken at rest a move's time at the model file's top rate plus two
     /// ramps after a target.
@@ -185,7 +185,7 @@ fn window_score(
     Some(s2 / n as f64 - m * m)
 }
 
-/// The positioner window [mm] that best explains the potentiometer, scanned over every
+/// The positioner window \[mm\] that best explains the potentiometer, scanned over every
 /// `resolution_steps` from one resolution up to `max_mm` on `threads` threads: the window's
 /// free-run cost is flat almost everywhere and drops only within a few tens of steps of the
 /// true window (the held target is a discrete state the free run must reproduce decision for

@@ -26,7 +26,7 @@ pub struct LibraryContext {
     /// `g Af (1/Ac + 1/At)` [m/s^2] of the model file: a water column of length `L` in the
     /// inlet makes the sea and the lagoon a Helmholtz oscillator of period `2 pi sqrt(L / this)`.
     pub inlet_stiffness_m_per_s2: f64,
-    /// The positioner window [mm] a scan of the potentiometer points at
+    /// The positioner window \[mm\] a scan of the potentiometer points at
     /// (`drive::scan_window`), when it is mapped.
     pub positioner_start_mm: Option<f64>,
     /// Per sensor site (`inlet_probe`, `sea_probe`, `pot`): `None` when its offset is not
