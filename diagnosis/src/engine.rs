@@ -143,13 +143,7 @@ impl Problem<'_> {
         &'s self,
         effects: &'s [Effect],
         base: &[Param],
-    ) -> (
-        Vec<f64>,
-        Vec<f64>,
-        Vec<bool>,
-        Vec<f64>,
-        impl Fn(&[f64], &mut Vec<f64>) -> Result<(), SimError> + Copy + 's,
-    ) {
+    ) -> (Vec<f64>, Vec<f64>, Vec<bool>, Vec<f64>, TrainResidual<'s>) {
         let mut lo = Vec::new();
         let mut hi = Vec::new();
         let mut free = Vec::new();
@@ -163,18 +157,7 @@ impl Problem<'_> {
             free.push(p.free);
             step.push(p.fd_step);
         }
-        let res = move |th: &[f64], out: &mut Vec<f64>| -> Result<(), SimError> {
-            let r = self.residuals(effects, th)?;
-            out.clear();
-            out.extend(r.train_w);
-            if out.iter().any(|v| !v.is_finite()) {
-                return Err(SimError::NonFinite {
-                    quantity: "residual",
-                    sample: 0,
-                });
-            }
-            Ok(())
-        };
+        let res = TrainResidual { p: self, effects };
         (lo, hi, free, step, res)
     }
 
@@ -289,6 +272,41 @@ impl Problem<'_> {
             corr: f.corr,
         })
     }
+}
+
+/// The weighted training residual of a structure ([`Problem::train_residuals`]), a Jacobian's
+/// columns together ([`Problem::train_residuals_many`]).
+#[derive(Clone, Copy)]
+struct TrainResidual<'s> {
+    p: &'s Problem<'s>,
+    effects: &'s [Effect],
+}
+
+impl lm::Residual for TrainResidual<'_> {
+    fn eval(&self, th: &[f64], out: &mut Vec<f64>) -> Result<(), SimError> {
+        *out = self.p.train_residuals(self.effects, th)?;
+        finite(out)
+    }
+    fn eval_many(&self, ths: &[&[f64]], outs: &mut [Vec<f64>]) -> Vec<Result<(), SimError>> {
+        let rs = self.p.train_residuals_many(self.effects, ths);
+        rs.into_iter()
+            .zip(outs.iter_mut())
+            .map(|(r, out)| {
+                *out = r?;
+                finite(out)
+            })
+            .collect()
+    }
+}
+
+fn finite(r: &[f64]) -> Result<(), SimError> {
+    if r.iter().any(|v| !v.is_finite()) {
+        return Err(SimError::NonFinite {
+            quantity: "residual",
+            sample: 0,
+        });
+    }
+    Ok(())
 }
 
 fn bounds<'a>(

@@ -70,23 +70,63 @@ pub struct Bounds<'a> {
     pub fd_step: &'a [f64],
 }
 
-/// Minimise `sum r(theta)^2` over the box `b`. `residual` fills its output vector (same length
-/// every call).
-pub fn fit<F>(
+/// A residual function: it fills its output vector (same length every call) for a parameter
+/// vector, or for several at once (a Jacobian's columns).
+pub trait Residual: Sync {
+    /// The residuals at `theta`.
+    fn eval(&self, theta: &[f64], out: &mut Vec<f64>) -> Result<(), SimError>;
+    /// The residuals at each of `thetas`, `outs[i]` for `thetas[i]`, each as [`Residual::eval`]
+    /// gives it (an implementation may compute them together for speed). Default: one by one.
+    fn eval_many(&self, thetas: &[&[f64]], outs: &mut [Vec<f64>]) -> Vec<Result<(), SimError>> {
+        thetas
+            .iter()
+            .zip(outs.iter_mut())
+            .map(|(th, out)| self.eval(th, out))
+            .collect()
+    }
+}
+
+impl<F> Residual for F
+where
+    F: Fn(&[f64], &mut Vec<f64>) -> Result<(), SimError> + Sync,
+{
+    fn eval(&self, theta: &[f64], out: &mut Vec<f64>) -> Result<(), SimError> {
+        self(theta, out)
+    }
+}
+
+/// A residual that counts its evaluations.
+struct Counted<'a, R> {
+    inner: &'a R,
+    evals: std::sync::atomic::AtomicUsize,
+}
+
+impl<R: Residual> Residual for Counted<'_, R> {
+    fn eval(&self, theta: &[f64], out: &mut Vec<f64>) -> Result<(), SimError> {
+        self.evals
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        self.inner.eval(theta, out)
+    }
+    fn eval_many(&self, thetas: &[&[f64]], outs: &mut [Vec<f64>]) -> Vec<Result<(), SimError>> {
+        self.evals
+            .fetch_add(thetas.len(), std::sync::atomic::Ordering::Relaxed);
+        self.inner.eval_many(thetas, outs)
+    }
+}
+
+/// Minimise `sum r(theta)^2` over the box `b`.
+pub fn fit<F: Residual>(
     residual: F,
     theta0: &[f64],
     b: Bounds<'_>,
     opts: LmOptions,
-) -> Result<LmFit, SimError>
-where
-    F: Fn(&[f64], &mut Vec<f64>) -> Result<(), SimError> + Sync,
-{
-    use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
-    let evals = AtomicUsize::new(0);
-    let residual = |th: &[f64], out: &mut Vec<f64>| {
-        evals.fetch_add(1, Relaxed);
-        residual(th, out)
+) -> Result<LmFit, SimError> {
+    use std::sync::atomic::Ordering::Relaxed;
+    let residual = Counted {
+        inner: &residual,
+        evals: std::sync::atomic::AtomicUsize::new(0),
     };
+    let evals = &residual.evals;
     let Bounds { lo, hi, free, .. } = b;
     let idx: Vec<usize> = (0..theta0.len()).filter(|&i| free[i]).collect();
     let k = idx.len();
@@ -96,7 +136,7 @@ where
         .map(|(&v, (&l, &h))| v.clamp(l, h))
         .collect();
     let mut r = Vec::new();
-    residual(&theta, &mut r)?;
+    residual.eval(&theta, &mut r)?;
     let n = r.len();
     let mut cost: f64 = r.iter().map(|x| x * x).sum();
     let mut lambda = 1e-3;
@@ -125,7 +165,7 @@ where
             for (d, &i) in idx.iter().enumerate() {
                 trial[i] = (theta[i] + step[d]).clamp(lo[i], hi[i]);
             }
-            match residual(&trial, &mut rt) {
+            match residual.eval(&trial, &mut rt) {
                 Ok(()) => {
                     let c: f64 = rt.iter().map(|x| x * x).sum();
                     if c.is_finite() && c < cost {
@@ -209,10 +249,14 @@ fn covariance(
     (std_err, corr)
 }
 
+/// Most columns of a Jacobian evaluated together ([`Residual::eval_many`]).
+const BATCH: usize = 4;
+
 /// Forward-difference Jacobian of `residual` at `theta` (residual `r` there) over the free
 /// parameters `idx`, a column per parameter (step: `fd_step` of the box width, or of the value
-/// for the default 1e-6; inward at the upper bound), the columns on up to `threads` threads.
-fn jacobian<F>(
+/// for the default 1e-6; inward at the upper bound). The columns go to up to `threads` threads
+/// in batches of up to [`BATCH`], each batch one [`Residual::eval_many`].
+fn jacobian<F: Residual>(
     residual: &F,
     theta: &[f64],
     r: &[f64],
@@ -220,32 +264,49 @@ fn jacobian<F>(
     b: Bounds<'_>,
     jac: &mut DMatrix<f64>,
     threads: usize,
-) -> Result<(), SimError>
-where
-    F: Fn(&[f64], &mut Vec<f64>) -> Result<(), SimError> + Sync,
-{
+) -> Result<(), SimError> {
     let Bounds {
         lo, hi, fd_step, ..
     } = b;
-    let column = |&i: &usize| -> Result<(f64, Vec<f64>), SimError> {
+    let step = |i: usize| {
         let w = (hi[i] - lo[i]).abs().max(1e-12);
         let rel = fd_step.get(i).copied().unwrap_or(1e-6);
-        let mut h = if rel > 1e-6 {
+        let h = if rel > 1e-6 {
             rel * w
         } else {
             rel * w.max(theta[i].abs())
         };
         if theta[i] + h > hi[i] {
-            h = -h;
+            -h
+        } else {
+            h
         }
-        let mut t = theta.to_vec();
-        t[i] = theta[i] + h;
-        let mut rt = Vec::with_capacity(r.len());
-        residual(&t, &mut rt)?;
-        Ok((h, rt))
     };
-    let cols = crate::par::par_map(idx, threads, column);
-    for (d, c) in cols.into_iter().enumerate() {
+    // a whole number of batches per thread, as even as they come
+    let t = threads.max(1);
+    let n_batches = t * idx.len().div_ceil(t * BATCH).max(1);
+    let per = idx.len().div_ceil(n_batches).max(1);
+    let batches: Vec<&[usize]> = idx.chunks(per).collect();
+    let cols = crate::par::par_map(&batches, threads, |batch: &&[usize]| {
+        let hs: Vec<f64> = batch.iter().map(|&i| step(i)).collect();
+        let ts: Vec<Vec<f64>> = batch
+            .iter()
+            .zip(&hs)
+            .map(|(&i, &h)| {
+                let mut t = theta.to_vec();
+                t[i] = theta[i] + h;
+                t
+            })
+            .collect();
+        let refs: Vec<&[f64]> = ts.iter().map(|t| t.as_slice()).collect();
+        let mut outs: Vec<Vec<f64>> = batch.iter().map(|_| Vec::with_capacity(r.len())).collect();
+        let res = residual.eval_many(&refs, &mut outs);
+        res.into_iter()
+            .zip(hs.into_iter().zip(outs))
+            .map(|(ok, col)| ok.map(|()| col))
+            .collect::<Vec<_>>()
+    });
+    for (d, c) in cols.into_iter().flatten().enumerate() {
         let (h, rt) = c?;
         for (row, (a, b)) in rt.iter().zip(r).enumerate() {
             jac[(row, d)] = (a - b) / h;

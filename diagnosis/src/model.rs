@@ -46,6 +46,11 @@ impl Experiment {
             1.0
         }
     }
+    /// One past the last training sample (0 when every sample is held out): how far a fit's
+    /// residual reads ([`Horizon::Train`]).
+    pub fn train_end(&self) -> usize {
+        self.train.iter().rposition(|&t| t).map_or(0, |k| k + 1)
+    }
     /// Index range of segment `s`.
     pub fn segment(&self, s: usize) -> std::ops::Range<usize> {
         let a = self.segment_starts[s];
@@ -56,6 +61,17 @@ impl Experiment {
             .unwrap_or(self.len());
         a..b
     }
+}
+
+/// How much of each experiment a simulation must cover.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Horizon {
+    /// Every sample.
+    All,
+    /// Each experiment up to its last training sample ([`Experiment::train_end`]): all that a
+    /// fit's residual reads. A causal family may stop there; its outputs after that point hold
+    /// no meaningful value and are not read.
+    Train,
 }
 
 /// An output channel of a family.
@@ -115,6 +131,33 @@ pub trait Rig: Sync {
         theta: &[f64],
         out: &mut Vec<Vec<Vec<f64>>>,
     ) -> Result<(), SimError>;
+    /// [`Rig::simulate`] over `horizon` only. Default: the whole record.
+    fn simulate_to(
+        &self,
+        effects: &[Effect],
+        theta: &[f64],
+        horizon: Horizon,
+        out: &mut Vec<Vec<Vec<f64>>>,
+    ) -> Result<(), SimError> {
+        let _ = horizon;
+        self.simulate(effects, theta, out)
+    }
+    /// [`Rig::simulate_to`] for several parameter vectors of one structure (a Jacobian's
+    /// columns): `outs[i]` for `thetas[i]`, each result as a lone call would give it (a family
+    /// may step them together for speed, never for different numbers). Default: one by one.
+    fn simulate_many(
+        &self,
+        effects: &[Effect],
+        thetas: &[&[f64]],
+        horizon: Horizon,
+        outs: &mut [Vec<Vec<Vec<f64>>>],
+    ) -> Vec<Result<(), SimError>> {
+        thetas
+            .iter()
+            .zip(outs.iter_mut())
+            .map(|(th, out)| self.simulate_to(effects, th, horizon, out))
+            .collect()
+    }
     /// The measured values the residual compares against: `meas[e][c][k]` (usually the raw
     /// channels; the EMPS force model compares against the drive force). Default: the
     /// experiments' recorded channels.

@@ -4,7 +4,7 @@
 
 use crate::effects::Effect;
 use crate::error::SimError;
-use crate::model::Rig;
+use crate::model::{Horizon, Rig};
 
 /// Per-sample weighted residuals of a structure: `(train, heldout)` as flat vectors, plus per
 /// channel (train, heldout) residuals.
@@ -105,6 +105,61 @@ impl<'a> Problem<'a> {
             heldout_w2,
             raw,
         })
+    }
+
+    /// The weighted training residuals of a structure alone ([`Residuals::train_w`], the same
+    /// to the bit): the simulation runs to [`Horizon::Train`] only, which is all a fit reads.
+    pub fn train_residuals(&self, effects: &[Effect], theta: &[f64]) -> Result<Vec<f64>, SimError> {
+        let mut sim = Vec::new();
+        self.rig
+            .simulate_to(effects, theta, Horizon::Train, &mut sim)?;
+        Ok(self.weighted_train(&sim))
+    }
+
+    /// [`Problem::train_residuals`] for several parameter vectors of one structure at once
+    /// ([`Rig::simulate_many`]: a family may run them together).
+    pub fn train_residuals_many(
+        &self,
+        effects: &[Effect],
+        thetas: &[&[f64]],
+    ) -> Vec<Result<Vec<f64>, SimError>> {
+        let mut sims: Vec<Vec<Vec<Vec<f64>>>> = thetas.iter().map(|_| Vec::new()).collect();
+        let r = self
+            .rig
+            .simulate_many(effects, thetas, Horizon::Train, &mut sims);
+        r.into_iter()
+            .zip(&sims)
+            .map(|(r, sim)| r.map(|()| self.weighted_train(sim)))
+            .collect()
+    }
+
+    /// The weighted training residuals of simulated outputs `sim` (the order and arithmetic of
+    /// [`Problem::residuals`]: by experiment, sample, channel; non-finite ones left out).
+    fn weighted_train(&self, sim: &[Vec<Vec<f64>>]) -> Vec<f64> {
+        let exps = self.rig.experiments();
+        let cap: usize = exps
+            .iter()
+            .map(|ex| ex.train_end() * self.weights.len())
+            .sum();
+        let mut train_w = Vec::with_capacity(cap);
+        for (e, ex) in exps.iter().enumerate() {
+            let end = ex.train_end();
+            let chans: Vec<(&[f64], &[f64], f64)> = sim[e]
+                .iter()
+                .zip(&self.meas[e])
+                .zip(&self.weights)
+                .map(|((sc, mc), &w)| (&sc[..end], &mc[..end], w))
+                .collect();
+            for k in (0..end).filter(|&k| ex.train[k]) {
+                for &(sc, mc, w) in &chans {
+                    let v = sc[k] - mc[k];
+                    if v.is_finite() {
+                        train_w.push(v * w);
+                    }
+                }
+            }
+        }
+        train_w
     }
 
     /// Per-channel (train, held-out) RMS of the raw residual.

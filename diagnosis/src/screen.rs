@@ -29,32 +29,73 @@ pub struct Screened {
 }
 
 fn train(p: &Problem, effects: &[Effect], th: &[f64]) -> Option<Vec<f64>> {
-    let r = p.residuals(effects, th).ok()?.train_w;
+    let r = p.train_residuals(effects, th).ok()?;
     r.iter().all(|v| v.is_finite()).then_some(r)
 }
 
-/// Forward-difference column of parameter `i` (step 1e-6 of its box, inward at a bound).
-fn column(
+/// Forward-difference columns of the parameters `cols` (index into `th`, with its box) at one
+/// point `th` with residual `r` there; step 1e-6 of each box (or its `fd_step`), inward at a
+/// bound. `None` for a column whose simulation failed.
+fn columns(
     p: &Problem,
     effects: &[Effect],
     th: &[f64],
     r: &[f64],
-    q: &Param,
-    i: usize,
-) -> Option<Vec<f64>> {
+    cols: &[(usize, &Param)],
+) -> Vec<Option<Vec<f64>>> {
+    columns_at(p, effects, &[(th, r)], cols)
+        .pop()
+        .unwrap_or_default()
+}
+
+/// [`columns`] at each of the points `at` (parameter vector, residual there), every column of
+/// every point simulated in one batch ([`Problem::train_residuals_many`]).
+fn columns_at(
+    p: &Problem,
+    effects: &[Effect],
+    at: &[(&[f64], &[f64])],
+    cols: &[(usize, &Param)],
+) -> Vec<Vec<Option<Vec<f64>>>> {
+    let mut hs: Vec<f64> = Vec::new();
+    let mut ts: Vec<Vec<f64>> = Vec::new();
+    for &(th, _) in at {
+        for &(i, q) in cols {
+            let h = fd_step(th[i], q);
+            let mut t = th.to_vec();
+            t[i] += h;
+            hs.push(h);
+            ts.push(t);
+        }
+    }
+    let refs: Vec<&[f64]> = ts.iter().map(|t| t.as_slice()).collect();
+    let mut rts = p.train_residuals_many(effects, &refs).into_iter().zip(hs);
+    at.iter()
+        .map(|&(_, r)| {
+            (0..cols.len())
+                .map(|_| {
+                    let (rt, h) = rts.next()?;
+                    let rt = rt.ok().filter(|v| v.iter().all(|x| x.is_finite()))?;
+                    Some(rt.iter().zip(r).map(|(a, b)| (a - b) / h).collect())
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The forward-difference step of a parameter at value `v` with box and step of `q`: `fd_step`
+/// of the box width (of the value for the default 1e-6), inward at the upper bound.
+fn fd_step(v: f64, q: &Param) -> f64 {
     let w = (q.hi - q.lo).abs().max(1e-12);
-    let mut h = if q.fd_step > 1e-6 {
+    let h = if q.fd_step > 1e-6 {
         q.fd_step * w
     } else {
-        q.fd_step * w.max(th[i].abs())
+        q.fd_step * w.max(v.abs())
     };
-    if th[i] + h > q.hi {
-        h = -h;
+    if v + h > q.hi {
+        -h
+    } else {
+        h
     }
-    let mut t = th.to_vec();
-    t[i] += h;
-    let rt = train(p, effects, &t)?;
-    Some(rt.iter().zip(r).map(|(a, b)| (a - b) / h).collect())
 }
 
 /// Whether `v` sits on one of `q`'s bounds (within 1e-6 of its box).
@@ -79,12 +120,20 @@ pub fn current_jacobian(
     let free: Vec<usize> = (0..params.len())
         .filter(|&i| params[i].free && !on_bound(theta[i], &params[i]))
         .collect();
-    let cols = par_map(&free, threads, |&i| {
-        column(p, effects, theta, &r, &params[i], i)
+    // batches of up to four columns run together, a whole number of batches per thread
+    let t = threads.max(1);
+    let per = free
+        .len()
+        .div_ceil(t * free.len().div_ceil(4 * t).max(1))
+        .max(1);
+    let batches: Vec<&[usize]> = free.chunks(per).collect();
+    let cols = par_map(&batches, threads, |b: &&[usize]| {
+        let cs: Vec<(usize, &Param)> = b.iter().map(|&i| (i, &params[i])).collect();
+        columns(p, effects, theta, &r, &cs)
     });
     let n = r.len();
     let mut j = DMatrix::zeros(n, free.len());
-    for (c, col) in cols.into_iter().enumerate() {
+    for (c, col) in cols.into_iter().flatten().enumerate() {
         j.set_column(c, &DVector::from_vec(col?));
     }
     Some(j)
@@ -115,25 +164,40 @@ pub fn screen(
     } else {
         vec![theta, &reset_theta]
     };
-    let mut best: Option<Screened> = None;
+    // every start's residual, then every start's effect columns, each as one batch
     let starts = std::iter::once(&null).chain(effect.starts.iter());
-    for (b, s) in starts.flat_map(|s| bases.iter().map(move |b| (*b, s))) {
-        let mut th = b.to_vec();
-        th.extend(s.iter().copied());
-        let Some(r) = train(p, &effs, &th) else {
+    let trials: Vec<Vec<f64>> = starts
+        .flat_map(|s| bases.iter().map(move |b| (*b, s)))
+        .map(|(b, s)| b.iter().chain(s.iter()).copied().collect())
+        .collect();
+    let refs: Vec<&[f64]> = trials.iter().map(|t| t.as_slice()).collect();
+    let rs: Vec<Option<Vec<f64>>> = p
+        .train_residuals_many(&effs, &refs)
+        .into_iter()
+        .map(|r| r.ok().filter(|v| v.iter().all(|x| x.is_finite())))
+        .collect();
+    let o = theta.len();
+    let cs: Vec<(usize, &Param)> = effect
+        .params
+        .iter()
+        .enumerate()
+        .map(|(k, q)| (o + k, q))
+        .collect();
+    let at: Vec<(&[f64], &[f64])> = trials
+        .iter()
+        .zip(&rs)
+        .filter_map(|(t, r)| Some((t.as_slice(), r.as_deref()?)))
+        .collect();
+    let mut cols = columns_at(p, &effs, &at, &cs).into_iter();
+    let mut best: Option<Screened> = None;
+    for (th, r) in at {
+        let Some(je) = cols
+            .next()
+            .and_then(|c| c.into_iter().collect::<Option<Vec<_>>>())
+        else {
             continue;
         };
-        let o = theta.len();
-        let mut je = Vec::new();
-        for (k, q) in effect.params.iter().enumerate() {
-            match column(p, &effs, &th, &r, q, o + k) {
-                Some(c) => je.push(c),
-                None => break,
-            }
-        }
-        if je.len() != effect.params.len() {
-            continue;
-        }
+        let (th, r) = (th.to_vec(), r.to_vec());
         let n = r.len();
         let kb = jb.ncols();
         let mut a = DMatrix::zeros(n, kb + je.len());

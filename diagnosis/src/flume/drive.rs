@@ -83,7 +83,9 @@ impl DriveReplay {
     /// Crest travel \[mm\] at each sample of experiment `x` (before the sample's command acts)
     /// with top rate `rate` [steps/s], ramp time `ramp_s` \[s\] (acceleration `rate / ramp`)
     /// and the positioner's in-position window `band_mm` \[mm\] ([`positioner_targets`]; 0 =
-    /// none).
+    /// none), for at least the first `need` samples (the replay is causal: a shorter replay is
+    /// a prefix of the whole one, to the bit; the vector may be longer than `need`, never
+    /// shorter unless the experiment is).
     pub fn crest_mm(
         &self,
         x: usize,
@@ -91,10 +93,12 @@ impl DriveReplay {
         rate: f64,
         ramp_s: f64,
         band_mm: f64,
+        need: usize,
     ) -> Arc<Vec<f64>> {
         let key = (x, rate.to_bits(), ramp_s.to_bits(), band_mm.to_bits());
+        let need = need.min(ex.len());
         if let Ok(c) = self.cache.lock() {
-            if let Some(e) = c.iter().find(|e| e.0 == key) {
+            if let Some(e) = c.iter().find(|e| e.0 == key && e.1.len() >= need) {
                 return e.1.clone();
             }
         }
@@ -102,7 +106,7 @@ impl DriveReplay {
         p.max_rate_steps_per_s = rate.max(1.0);
         p.acceleration_steps_per_s2 = rate.max(1.0) / ramp_s.max(1e-9);
         let targets = positioner_targets(&ex.u, band_mm * self.steps_per_mm);
-        let dt: Vec<f64> = (0..ex.len())
+        let dt: Vec<f64> = (0..need)
             .map(|k| {
                 if k + 1 < ex.len() {
                     ex.t_s[k + 1] - ex.t_s[k]
@@ -111,9 +115,9 @@ impl DriveReplay {
                 }
             })
             .collect();
-        let mut steps = Vec::with_capacity(ex.len());
+        let mut steps = Vec::with_capacity(need);
         let start = targets.first().copied().unwrap_or(0);
-        plant_emulator::replay_reduced(&p, start, &targets, &dt, &mut steps);
+        plant_emulator::replay_reduced(&p, start, &targets[..need], &dt, &mut steps);
         let crest = Arc::new(
             steps
                 .iter()
@@ -121,6 +125,8 @@ impl DriveReplay {
                 .collect::<Vec<f64>>(),
         );
         if let Ok(mut c) = self.cache.lock() {
+            // a longer replay of the same drive replaces a shorter one
+            c.retain(|e| !(e.0 == key && e.1.len() < need));
             if c.len() >= CACHE {
                 c.remove(0);
             }

@@ -126,7 +126,12 @@ pub struct FlumeState {
 #[inline]
 pub fn weir_q(c: &FlumeConsts, e: &FlumeEffects, sea_m: f64, crest_m: f64) -> f64 {
     let head = sea_m - crest_m;
-    let cq = (c.discharge_coefficient * (1.0 + e.cd_gamma * (head - 0.035) / 0.035)).max(0.0);
+    // without the effect the coefficient is the constant (the same number, a division saved)
+    let cq = if e.cd_gamma == 0.0 {
+        c.discharge_coefficient.max(0.0)
+    } else {
+        (c.discharge_coefficient * (1.0 + e.cd_gamma * (head - 0.035) / 0.035)).max(0.0)
+    };
     weir_flow_m3_s(cq, c.weir_width_m, sea_m, crest_m)
 }
 
@@ -237,6 +242,8 @@ pub fn inlet_q(c: &FlumeConsts, e: &FlumeEffects, s: &FlumeState) -> f64 {
 }
 
 /// One RK4 step of length `h_s` with the crest moving linearly from `crest0_m` to `crest1_m`.
+/// (Written out rather than as [`step_lanes`] with one lane, which is a tenth slower alone; the
+/// test `step_lanes_is_step_to_the_bit` keeps the two the same arithmetic.)
 pub fn step(
     c: &FlumeConsts,
     e: &FlumeEffects,
@@ -259,6 +266,81 @@ pub fn step(
     s.sea_m += w(0);
     s.lagoon_m += w(1);
     s.inlet_m3_s += w(2);
+}
+
+/// Most simulations [`step_lanes`] advances together.
+pub const MAX_LANES: usize = 4;
+
+/// The constants and effects of one of several simulations stepped together.
+#[derive(Clone, Copy, Debug)]
+pub struct Lane<'a> {
+    /// Hydraulic constants.
+    pub c: &'a FlumeConsts,
+    /// Effects.
+    pub e: &'a FlumeEffects,
+}
+
+/// [`step`] for up to [`MAX_LANES`] independent simulations at once (lane `l`: constants and
+/// effects `lanes[l]`, state `s[l]`, crest from `crest0_m[l]` to `crest1_m[l]`), stage by stage
+/// across the lanes, so that the processor overlaps their dependency chains (one simulation's
+/// RK4 stages wait on each other's square roots and divisions). Each lane's arithmetic is that
+/// of a lone [`step`], so the results are the same to the bit.
+/// Lanes beyond [`MAX_LANES`] or beyond the shortest slice are not stepped.
+pub fn step_lanes(
+    lanes: &[Lane],
+    s: &mut [FlumeState],
+    crest0_m: &[f64],
+    crest1_m: &[f64],
+    h_s: f64,
+) {
+    let m = lanes
+        .len()
+        .min(s.len())
+        .min(crest0_m.len())
+        .min(crest1_m.len())
+        .min(MAX_LANES);
+    let add = |s: &FlumeState, k: &[f64; 3], f: f64| FlumeState {
+        sea_m: s.sea_m + f * k[0],
+        lagoon_m: s.lagoon_m + f * k[1],
+        inlet_m3_s: s.inlet_m3_s + f * k[2],
+    };
+    let mut mid = [0.0; MAX_LANES];
+    let mut k1 = [[0.0; 3]; MAX_LANES];
+    let (mut k2, mut k3, mut k4) = (k1, k1, k1);
+    for l in 0..m {
+        mid[l] = 0.5 * (crest0_m[l] + crest1_m[l]);
+        k1[l] = deriv(lanes[l].c, lanes[l].e, &s[l], crest0_m[l]);
+    }
+    for l in 0..m {
+        k2[l] = deriv(
+            lanes[l].c,
+            lanes[l].e,
+            &add(&s[l], &k1[l], 0.5 * h_s),
+            mid[l],
+        );
+    }
+    for l in 0..m {
+        k3[l] = deriv(
+            lanes[l].c,
+            lanes[l].e,
+            &add(&s[l], &k2[l], 0.5 * h_s),
+            mid[l],
+        );
+    }
+    for l in 0..m {
+        k4[l] = deriv(
+            lanes[l].c,
+            lanes[l].e,
+            &add(&s[l], &k3[l], h_s),
+            crest1_m[l],
+        );
+    }
+    for l in 0..m {
+        let w = |i: usize| (k1[l][i] + 2.0 * k2[l][i] + 2.0 * k3[l][i] + k4[l][i]) * h_s / 6.0;
+        s[l].sea_m += w(0);
+        s[l].lagoon_m += w(1);
+        s[l].inlet_m3_s += w(2);
+    }
 }
 
 /// Read the hydraulic constants from a plant-emulator model file's text.
@@ -290,4 +372,85 @@ pub fn consts_from_model(text: &str) -> Option<FlumeConsts> {
         crest_at_zero_m: f(&weir, "crest_at_zero_m")?,
         pump_flow_m3_s: f(&pump, "flow_m3_s")?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn consts() -> FlumeConsts {
+        FlumeConsts {
+            sea_area_m2: 2.0,
+            lagoon_area_m2: 25.6,
+            inlet_area_m2: 0.05,
+            laminar_head_m: 1e-5,
+            weir_width_m: 0.3,
+            discharge_coefficient: 0.42,
+            crest_at_zero_m: 0.3,
+            pump_flow_m3_s: 0.006,
+        }
+    }
+
+    #[test]
+    fn step_lanes_is_step_to_the_bit() {
+        let c = [
+            consts(),
+            FlumeConsts {
+                inlet_area_m2: 0.07,
+                ..consts()
+            },
+        ];
+        let e = [
+            FlumeEffects {
+                spill: (0.335, 0.4),
+                cd_gamma: 0.1,
+                ..Default::default()
+            },
+            FlumeEffects {
+                inlet_column_m: 3.0,
+                pump_beta_per_m: 1.0,
+                ..Default::default()
+            },
+        ];
+        let lanes: Vec<Lane> = (0..4)
+            .map(|l| Lane {
+                c: &c[l % 2],
+                e: &e[l / 2],
+            })
+            .collect();
+        let start = FlumeState {
+            sea_m: 0.336,
+            lagoon_m: 0.3347,
+            inlet_m3_s: 0.001,
+        };
+        let mut one = [start; 4];
+        let mut many = [start; 4];
+        for k in 0..2000 {
+            let a: Vec<f64> = (0..4)
+                .map(|l| 0.3 + 1e-3 * ((k + l) as f64 * 0.01).sin())
+                .collect();
+            let b: Vec<f64> = (0..4)
+                .map(|l| 0.3 + 1e-3 * ((k + l + 1) as f64 * 0.01).sin())
+                .collect();
+            for l in 0..4 {
+                step(lanes[l].c, lanes[l].e, &mut one[l], a[l], b[l], 0.05);
+            }
+            step_lanes(&lanes, &mut many, &a, &b, 0.05);
+        }
+        // the instrument: the lanes really differ, so a mixed-up lane would show
+        assert_ne!(one[0].sea_m.to_bits(), one[3].sea_m.to_bits());
+        for l in 0..4 {
+            assert_eq!(one[l].sea_m.to_bits(), many[l].sea_m.to_bits(), "lane {l}");
+            assert_eq!(
+                one[l].lagoon_m.to_bits(),
+                many[l].lagoon_m.to_bits(),
+                "lane {l}"
+            );
+            assert_eq!(
+                one[l].inlet_m3_s.to_bits(),
+                many[l].inlet_m3_s.to_bits(),
+                "lane {l}"
+            );
+        }
+    }
 }

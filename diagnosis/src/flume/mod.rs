@@ -12,22 +12,27 @@
 pub mod calibration;
 pub mod drive;
 pub mod hydraulics;
+pub mod levels;
 pub mod library;
 
 pub use hydraulics::{
     consts_from_model, inlet_q, step, weir_q, FlumeConsts, FlumeEffects, FlumeState, Seiche, Spill,
 };
+pub use levels::MAX_BRIDGED_GAP_PERIODS;
 
-use plant_emulator::hydraulics::{orifice_flow_m3_s, G_M_S2};
+use plant_emulator::hydraulics::G_M_S2;
 
 use self::calibration::{CalKind, Calibrated};
 use self::drive::DriveReplay;
+use self::hydraulics::MAX_LANES;
+use self::levels::{LaneIn, Levels};
 use self::library::LibraryContext;
 use crate::effects::{self, Effect, EffectKind};
 use crate::error::{DiagnoseError, SimError};
 use crate::localise;
-use crate::model::{ChannelSpec, Experiment, Rig};
+use crate::model::{ChannelSpec, Experiment, Horizon, Rig};
 use crate::param::Param;
+use std::sync::Arc;
 
 /// Which optional sensors the recording maps (the inlet probe always is).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -62,14 +67,14 @@ pub struct Flume {
     window_start: std::sync::OnceLock<Option<f64>>,
 }
 
-/// A cached level run: (parameter key, experiment, levels).
-type LevelsEntry = (Vec<u64>, usize, std::sync::Arc<Levels>);
+/// A cached level run: (parameter key, experiment, how far it ran, levels).
+type LevelsEntry = (Vec<u64>, usize, Horizon, Arc<Levels>);
 
 /// Threads of the positioner window's scan (the engine's default).
 const SCAN_THREADS: usize = 2;
 
-/// Most cached level runs (a handful per thread).
-const LEVELS_CACHE: usize = 8;
+/// Most cached level runs (a handful per thread, a Jacobian's batch each).
+const LEVELS_CACHE: usize = 16;
 
 /// The drive, offsets and hydraulics one parameter vector sets.
 struct Unpacked {
@@ -162,7 +167,7 @@ impl Flume {
         let (rate, ramp) = self.drive.nominal();
         let mut speeds: Vec<f64> = Vec::new();
         for (x, ex) in self.exps.iter().enumerate() {
-            let crest = self.drive.crest_mm(x, ex, rate, ramp, 0.0);
+            let crest = self.drive.crest_mm(x, ex, rate, ramp, 0.0, ex.len());
             let dt = ex.dt_s(0);
             speeds.extend(crest.windows(2).map(|w| (w[1] - w[0]).abs() / dt));
         }
@@ -288,121 +293,6 @@ pub fn probe_effects(y_cm: &mut [f64], lag_s: f64, offset_cm: f64, max_cm: f64, 
     }
 }
 
-/// Simulated levels [cm] of one experiment and the flows that force the seiche modes.
-#[derive(Clone)]
-struct Levels {
-    lagoon_cm: Vec<f64>,
-    sea_cm: Vec<f64>,
-    weir_q: Vec<f64>,
-    inlet_q: Vec<f64>,
-}
-
-impl Flume {
-    /// Free-run the hydraulics of experiment `x` over the crest trajectory `crest` [mm].
-    fn levels(
-        &self,
-        x: usize,
-        u: &Unpacked,
-        th: &[f64],
-        crest: &[f64],
-    ) -> Result<Levels, SimError> {
-        let (c, e) = (&u.consts, &u.effects);
-        let ex = &self.exps[x];
-        let n = ex.len();
-        let mut lv = Levels {
-            lagoon_cm: vec![0.0; n],
-            sea_cm: vec![0.0; n],
-            weir_q: Vec::new(),
-            inlet_q: Vec::new(),
-        };
-        let seiche = e.seiche.kappa_per_m2 != 0.0;
-        let lseiche = e.lagoon_seiche.kappa_per_m2 != 0.0;
-        if seiche {
-            lv.weir_q = vec![0.0; n];
-        }
-        if lseiche {
-            lv.inlet_q = vec![0.0; n];
-        }
-        let nb = self.n_base();
-        let mut head_m = th[nb - 2] - th[nb - 1];
-        let mut before: Option<FlumeState> = None;
-        for s in 0..ex.segment_starts.len() {
-            let r = ex.segment(s);
-            let bridged = before.filter(|_| bridges(ex, r.start));
-            let mut st = match bridged {
-                Some(st) => st,
-                None => {
-                    let (sea, lag) = if x == 0 && s == 0 {
-                        (th[nb - 2], th[nb - 1])
-                    } else {
-                        let lag = ex.y[0][r.start] * 0.01;
-                        let sea = self
-                            .sea_index()
-                            .map(|i| ex.y[i][r.start] * 0.01)
-                            .unwrap_or(lag + head_m);
-                        (sea, lag)
-                    };
-                    FlumeState {
-                        sea_m: sea,
-                        lagoon_m: lag,
-                        inlet_m3_s: orifice_flow_m3_s(c.inlet_area_m2, sea - lag, c.laminar_head_m),
-                    }
-                }
-            };
-            let mut prev = crest[r.start];
-            for k in r {
-                lv.lagoon_cm[k] = st.lagoon_m * 100.0;
-                lv.sea_cm[k] = st.sea_m * 100.0;
-                if seiche {
-                    lv.weir_q[k] = weir_q(c, e, st.sea_m, c.crest_at_zero_m + prev * 1e-3);
-                }
-                if lseiche {
-                    lv.inlet_q[k] = inlet_q(c, e, &st);
-                }
-                let next = crest[(k + 1).min(n - 1)];
-                let h = ex.dt_s(k) / self.substeps as f64;
-                for j in 0..self.substeps {
-                    let a = prev + (next - prev) * j as f64 / self.substeps as f64;
-                    let b = prev + (next - prev) * (j + 1) as f64 / self.substeps as f64;
-                    step(
-                        c,
-                        e,
-                        &mut st,
-                        c.crest_at_zero_m + a * 1e-3,
-                        c.crest_at_zero_m + b * 1e-3,
-                        h,
-                    );
-                }
-                prev = next;
-                if !(st.sea_m.is_finite() && st.lagoon_m.is_finite()) || st.sea_m < 0.0 {
-                    return Err(SimError::NonFinite {
-                        quantity: "flume level",
-                        sample: k,
-                    });
-                }
-            }
-            head_m = st.sea_m - st.lagoon_m;
-            before = Some(st);
-        }
-        Ok(lv)
-    }
-}
-
-/// The longest gap, in sample periods (the period before it), that the hydraulics run through
-/// instead of restarting from the measured levels (chosen: a few damaged rows, not a pause).
-/// The last step before the gap spans it (the crest moves from the last command before it to
-/// the first after it); a restart would instead take the lagoon's slow level from one noisy
-/// reading and carry that error for minutes.
-pub const MAX_BRIDGED_GAP_PERIODS: f64 = 10.0;
-
-/// Whether the gap before sample `k` (a segment start) is bridged.
-fn bridges(ex: &Experiment, k: usize) -> bool {
-    k >= 2 && {
-        let (gap, period) = (ex.t_s[k] - ex.t_s[k - 1], ex.t_s[k - 1] - ex.t_s[k - 2]);
-        period > 0.0 && gap <= MAX_BRIDGED_GAP_PERIODS * period
-    }
-}
-
 /// Whether an effect acts on a sensor only (its parameters do not change the hydraulics).
 fn sensor_only(e: &Effect) -> bool {
     matches!(
@@ -434,29 +324,107 @@ impl Flume {
         key
     }
 
-    /// [`Flume::levels`] through the cache.
-    fn levels_cached(
+    /// The channels of one experiment from its levels and crest: the seiche modes on the levels,
+    /// each probe's lag, offset and saturation, the potentiometer's offset on the crest.
+    fn outputs(
+        &self,
+        e: &FlumeEffects,
+        lv: &Levels,
+        mut crest: Vec<f64>,
+        dt: f64,
+        o: &mut Vec<Vec<f64>>,
+    ) {
+        let (mut lagoon_cm, mut sea_cm) = (lv.lagoon_cm.clone(), lv.sea_cm.clone());
+        e.seiche.add_to(&mut sea_cm, &lv.weir_q, dt);
+        e.lagoon_seiche.add_to(&mut lagoon_cm, &lv.inlet_q, dt);
+        probe_effects(
+            &mut lagoon_cm,
+            e.probe_lag_s,
+            e.probe_offset_cm,
+            e.probe_max_cm,
+            dt,
+        );
+        o.clear();
+        o.push(lagoon_cm);
+        if self.present.pot {
+            crest.iter_mut().for_each(|v| *v += e.pot_offset_mm);
+            o.push(crest);
+        }
+        if self.present.sea {
+            probe_effects(
+                &mut sea_cm,
+                e.sea_probe_lag_s,
+                e.sea_probe_offset_cm,
+                e.sea_probe_max_cm,
+                dt,
+            );
+            o.push(sea_cm);
+        }
+    }
+
+    /// The cached levels of experiment `x` under `key` that serve a run to `horizon` (a
+    /// whole-record run serves a training-horizon request too).
+    fn cached_levels(&self, x: usize, key: &[u64], horizon: Horizon) -> Option<Arc<Levels>> {
+        let c = self.levels_cache.lock().ok()?;
+        c.iter()
+            .find(|e| e.1 == x && e.0 == key && (e.2 == Horizon::All || horizon == Horizon::Train))
+            .map(|e| e.3.clone())
+    }
+
+    /// [`levels::levels_lanes`] of experiment `x` for every lane, through the cache: the lanes
+    /// it does not hold run together, [`MAX_LANES`] at a time, each distinct key once.
+    fn levels_many(
         &self,
         x: usize,
-        u: &Unpacked,
-        effects: &[Effect],
-        th: &[f64],
-        crest: &[f64],
-    ) -> Result<std::sync::Arc<Levels>, SimError> {
-        let key = self.levels_key(effects, th);
-        if let Ok(c) = self.levels_cache.lock() {
-            if let Some(e) = c.iter().find(|e| e.1 == x && e.0 == key) {
-                return Ok(e.2.clone());
+        keys: &[Vec<u64>],
+        lanes: &[LaneIn],
+        horizon: Horizon,
+    ) -> Vec<Result<Arc<Levels>, SimError>> {
+        let mut out: Vec<Option<Result<Arc<Levels>, SimError>>> = keys
+            .iter()
+            .map(|k| self.cached_levels(x, k, horizon).map(Ok))
+            .collect();
+        let mut todo: Vec<usize> = Vec::new();
+        for i in 0..keys.len() {
+            if out[i].is_none() && !todo.iter().any(|&j| keys[j] == keys[i]) {
+                todo.push(i);
             }
         }
-        let lv = std::sync::Arc::new(self.levels(x, u, th, crest)?);
-        if let Ok(mut c) = self.levels_cache.lock() {
-            if c.len() >= LEVELS_CACHE {
-                c.remove(0);
+        let run = levels::Run {
+            ex: &self.exps[x],
+            first: x == 0,
+            sea_index: self.sea_index(),
+            substeps: self.substeps,
+            horizon,
+        };
+        for chunk in todo.chunks(MAX_LANES) {
+            let ins: Vec<&LaneIn> = chunk.iter().map(|&i| &lanes[i]).collect();
+            let ran = levels::levels_lanes(&run, &ins);
+            for (&i, r) in chunk.iter().zip(ran) {
+                let r = r.map(Arc::new);
+                if let (Ok(lv), Ok(mut c)) = (&r, self.levels_cache.lock()) {
+                    if c.len() >= LEVELS_CACHE {
+                        c.remove(0);
+                    }
+                    c.push((keys[i].clone(), x, horizon, lv.clone()));
+                }
+                out[i] = Some(r);
             }
-            c.push((key, x, lv.clone()));
         }
-        Ok(lv)
+        (0..keys.len())
+            .map(|i| match &out[i] {
+                Some(r) => r.clone(),
+                // a duplicate key: the lane that ran it
+                None => {
+                    let j = todo.iter().copied().find(|&j| keys[j] == keys[i]);
+                    j.and_then(|j| out[j].clone())
+                        .unwrap_or(Err(SimError::NonFinite {
+                            quantity: "flume level",
+                            sample: 0,
+                        }))
+                }
+            })
+            .collect()
     }
 }
 
@@ -549,45 +517,79 @@ impl Rig for Flume {
         th: &[f64],
         out: &mut Vec<Vec<Vec<f64>>>,
     ) -> Result<(), SimError> {
-        let u = self.unpack(effects, th);
-        let e = &u.effects;
-        out.resize(self.exps.len(), Vec::new());
+        self.simulate_to(effects, th, Horizon::All, out)
+    }
+    fn simulate_to(
+        &self,
+        effects: &[Effect],
+        th: &[f64],
+        horizon: Horizon,
+        out: &mut Vec<Vec<Vec<f64>>>,
+    ) -> Result<(), SimError> {
+        let mut r = self.simulate_many(effects, &[th], horizon, std::slice::from_mut(out));
+        r.pop().unwrap_or(Ok(()))
+    }
+    fn simulate_many(
+        &self,
+        effects: &[Effect],
+        thetas: &[&[f64]],
+        horizon: Horizon,
+        outs: &mut [Vec<Vec<Vec<f64>>>],
+    ) -> Vec<Result<(), SimError>> {
+        let us: Vec<Unpacked> = thetas.iter().map(|th| self.unpack(effects, th)).collect();
+        let keys: Vec<Vec<u64>> = thetas
+            .iter()
+            .map(|th| self.levels_key(effects, th))
+            .collect();
+        let nb = self.n_base();
+        let mut res: Vec<Result<(), SimError>> = thetas.iter().map(|_| Ok(())).collect();
+        for o in outs.iter_mut() {
+            o.resize(self.exps.len(), Vec::new());
+        }
         for (x, ex) in self.exps.iter().enumerate() {
             let dt = ex.dt_s(0);
-            let mut crest = self
-                .drive
-                .crest_mm(x, ex, u.rate, u.ramp_s, e.positioner_band_mm)
-                .to_vec();
-            crest_effects(&mut crest, e, dt);
-            let mut lv = (*self.levels_cached(x, &u, effects, th, &crest)?).clone();
-            e.seiche.add_to(&mut lv.sea_cm, &lv.weir_q, dt);
-            e.lagoon_seiche.add_to(&mut lv.lagoon_cm, &lv.inlet_q, dt);
-            probe_effects(
-                &mut lv.lagoon_cm,
-                e.probe_lag_s,
-                e.probe_offset_cm,
-                e.probe_max_cm,
-                dt,
-            );
-            let o = &mut out[x];
-            o.clear();
-            o.push(lv.lagoon_cm);
-            if self.present.pot {
-                crest.iter_mut().for_each(|v| *v += e.pot_offset_mm);
-                o.push(crest);
-            }
-            if self.present.sea {
-                probe_effects(
-                    &mut lv.sea_cm,
-                    e.sea_probe_lag_s,
-                    e.sea_probe_offset_cm,
-                    e.sea_probe_max_cm,
-                    dt,
-                );
-                o.push(lv.sea_cm);
+            let crests: Vec<Vec<f64>> = us
+                .iter()
+                .map(|u| {
+                    let e = &u.effects;
+                    // the hydraulics read the crest one sample past their last
+                    let need = match horizon {
+                        Horizon::All => ex.len(),
+                        Horizon::Train => ex.train_end() + 1,
+                    };
+                    let d =
+                        self.drive
+                            .crest_mm(x, ex, u.rate, u.ramp_s, e.positioner_band_mm, need);
+                    let mut c = Vec::with_capacity(ex.len());
+                    c.extend_from_slice(&d);
+                    c.resize(ex.len(), f64::NAN);
+                    crest_effects(&mut c, e, dt);
+                    c
+                })
+                .collect();
+            let lanes: Vec<LaneIn> = us
+                .iter()
+                .zip(thetas)
+                .zip(&crests)
+                .map(|((u, th), crest)| LaneIn {
+                    consts: &u.consts,
+                    effects: &u.effects,
+                    initial_m: (th[nb - 2], th[nb - 1]),
+                    crest_mm: crest,
+                })
+                .collect();
+            let levels = self.levels_many(x, &keys, &lanes, horizon);
+            for (i, (lv, crest)) in levels.into_iter().zip(crests).enumerate() {
+                match (lv, &res[i]) {
+                    (Ok(lv), Ok(())) => {
+                        self.outputs(&us[i].effects, &lv, crest, dt, &mut outs[i][x])
+                    }
+                    (Err(e), Ok(())) => res[i] = Err(e),
+                    _ => {}
+                }
             }
         }
-        Ok(())
+        res
     }
     fn regimes(&self, y: &[Vec<f64>], u: &[f64]) -> Vec<(String, Vec<bool>)> {
         let mut r = localise::level_bands(&y[0], "inlet level", "cm");
