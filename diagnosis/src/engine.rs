@@ -550,6 +550,7 @@ pub fn ladder(p: &Problem, baseline: &FittedModel, o: EngineOptions) -> Result<C
         // threads
         let alone = LmOptions {
             threads: o.threads,
+            speculate: true,
             ..o.lm
         };
         if base != full {

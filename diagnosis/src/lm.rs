@@ -26,6 +26,12 @@ pub struct LmOptions {
     /// not itself one of several fits in parallel). The columns are independent evaluations,
     /// so the result does not depend on it.
     pub threads: usize,
+    /// Evaluate the next damping's trial step alongside each trial, on a second thread (for a
+    /// fit that runs alone, whose second core would otherwise idle while a trial runs: half
+    /// the trials are rejected and retried with more damping). The fit takes the same steps
+    /// and counts the same evaluations either way: a speculative trial it does not need is
+    /// dropped uncounted.
+    pub speculate: bool,
 }
 
 impl Default for LmOptions {
@@ -35,6 +41,7 @@ impl Default for LmOptions {
             rel_tol: 1e-6,
             max_evaluations: 400,
             threads: 1,
+            speculate: false,
         }
     }
 }
@@ -141,8 +148,6 @@ pub fn fit<F: Residual>(
     let mut cost: f64 = r.iter().map(|x| x * x).sum();
     let mut lambda = 1e-3;
     let mut jac = DMatrix::<f64>::zeros(n, k);
-    let mut rt = Vec::with_capacity(n);
-    let width = |i: usize| (hi[i] - lo[i]).abs().max(1e-12);
     for _ in 0..opts.max_iterations {
         if k == 0 || evals.load(Relaxed) + k > opts.max_evaluations {
             break;
@@ -150,37 +155,45 @@ pub fn fit<F: Residual>(
         jacobian(&residual, &theta, &r, &idx, b, &mut jac, opts.threads)?;
         let jtj = jac.transpose() * &jac;
         let jtr = jac.transpose() * DVector::from_column_slice(&r);
+        let ahead = if opts.speculate { 2 } else { 1 };
+        let d = Damping {
+            jtj: &jtj,
+            jtr: &jtr,
+            theta: &theta,
+            idx: &idx,
+            b,
+        };
         let mut improved = false;
-        for _ in 0..12 {
-            let mut a = jtj.clone();
-            for d in 0..k {
-                a[(d, d)] += lambda * jtj[(d, d)].max(1e-12 * width(idx[d]).powi(-2));
+        let mut tries = 0;
+        'damp: while tries < 12 {
+            // the next trials of the damping loop, each with its lambda and try number (a try
+            // whose matrix is not positive definite only raises lambda)
+            let mut batch: Vec<(f64, Vec<f64>, usize)> = Vec::new();
+            let (mut l, mut t) = (lambda, tries);
+            while t < 12 && batch.len() < ahead {
+                t += 1;
+                if let Some(th) = d.trial(l) {
+                    batch.push((l, th, t));
+                }
+                l *= 4.0;
             }
-            let Some(ch) = a.cholesky() else {
-                lambda *= 4.0;
-                continue;
-            };
-            let step = ch.solve(&(-&jtr));
-            let mut trial = theta.clone();
-            for (d, &i) in idx.iter().enumerate() {
-                trial[i] = (theta[i] + step[d]).clamp(lo[i], hi[i]);
-            }
-            match residual.eval(&trial, &mut rt) {
-                Ok(()) => {
+            let results = evaluate(&residual, &batch, n);
+            for ((lam, trial, _), res) in batch.into_iter().zip(results) {
+                evals.fetch_add(1, Relaxed);
+                if let Ok(rt) = res {
                     let c: f64 = rt.iter().map(|x| x * x).sum();
                     if c.is_finite() && c < cost {
                         let rel = (cost - c) / cost.max(1e-300);
                         theta = trial;
-                        std::mem::swap(&mut r, &mut rt);
+                        r = rt;
                         cost = c;
-                        lambda = (lambda / 3.0).max(1e-9);
+                        lambda = (lam / 3.0).max(1e-9);
                         improved = rel > opts.rel_tol;
-                        break;
+                        break 'damp;
                     }
-                    lambda *= 4.0;
                 }
-                Err(_) => lambda *= 4.0,
             }
+            (lambda, tries) = (l, t);
         }
         if !improved {
             break;
@@ -201,6 +214,52 @@ pub fn fit<F: Residual>(
         corr,
         evaluations: evals.load(Relaxed),
     })
+}
+
+/// One damping round's linear system: `(J'J + lambda diag(J'J)) d = -J'r` at `theta`.
+struct Damping<'a> {
+    jtj: &'a DMatrix<f64>,
+    jtr: &'a DVector<f64>,
+    theta: &'a [f64],
+    idx: &'a [usize],
+    b: Bounds<'a>,
+}
+
+impl Damping<'_> {
+    /// The trial point at damping `lambda`, projected onto the box; `None` when the damped
+    /// matrix is not positive definite.
+    fn trial(&self, lambda: f64) -> Option<Vec<f64>> {
+        let (lo, hi) = (self.b.lo, self.b.hi);
+        let width = |i: usize| (hi[i] - lo[i]).abs().max(1e-12);
+        let mut a = self.jtj.clone();
+        for (d, &i) in self.idx.iter().enumerate() {
+            a[(d, d)] += lambda * self.jtj[(d, d)].max(1e-12 * width(i).powi(-2));
+        }
+        let step = a.cholesky()?.solve(&(-self.jtr));
+        let mut trial = self.theta.to_vec();
+        for (d, &i) in self.idx.iter().enumerate() {
+            trial[i] = (self.theta[i] + step[d]).clamp(lo[i], hi[i]);
+        }
+        Some(trial)
+    }
+}
+
+/// The residuals at each trial of `batch`, uncounted (the caller counts those it uses): one
+/// trial in the caller's thread, two on two threads.
+fn evaluate<F: Residual>(
+    residual: &Counted<'_, F>,
+    batch: &[(f64, Vec<f64>, usize)],
+    n: usize,
+) -> Vec<Result<Vec<f64>, SimError>> {
+    let one = |(_, th, _): &(f64, Vec<f64>, usize)| {
+        let mut out = Vec::with_capacity(n);
+        residual.inner.eval(th, &mut out).map(|()| out)
+    };
+    if batch.len() > 1 {
+        crate::par::par_map(batch, batch.len(), one)
+    } else {
+        batch.iter().map(one).collect()
+    }
 }
 
 /// Standard errors and correlations from `s2 (J'J)^-1` over the free parameters that are not on
@@ -342,6 +401,58 @@ mod tests {
         assert!((f.theta[0] - 2.0).abs() < 1e-5, "{:?}", f.theta);
         assert!((f.theta[1] - 0.7).abs() < 1e-5);
         assert!((f.theta[2] - 0.3).abs() < 1e-5);
+    }
+
+    #[test]
+    fn a_speculative_trial_leaves_the_fits_steps_and_count_as_they_were() {
+        // a badly scaled Rosenbrock-like valley: LM rejects about half its trials there
+        let calls = std::sync::atomic::AtomicUsize::new(0);
+        let res = |th: &[f64], out: &mut Vec<f64>| {
+            calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            out.clear();
+            out.push(10.0 * (th[1] - th[0] * th[0]));
+            out.push(1.0 - th[0]);
+            out.push(0.1 * (th[2] - 2.0 * th[1]));
+            Ok(())
+        };
+        let b = Bounds {
+            lo: &[-5.0; 3],
+            hi: &[5.0; 3],
+            free: &[true; 3],
+            fd_step: &[1e-6; 3],
+        };
+        let plain = LmOptions {
+            max_iterations: 200,
+            rel_tol: 1e-14,
+            max_evaluations: 2000,
+            ..LmOptions::default()
+        };
+        let a = fit(res, &[-1.2, 1.0, 0.0], b, plain).unwrap();
+        let before = calls.swap(0, std::sync::atomic::Ordering::Relaxed);
+        let spec = fit(
+            res,
+            &[-1.2, 1.0, 0.0],
+            b,
+            LmOptions {
+                speculate: true,
+                ..plain
+            },
+        )
+        .unwrap();
+        let made = calls.load(std::sync::atomic::Ordering::Relaxed);
+        // the instruments: the valley is followed to its minimum; the count is every call
+        // without speculation, and speculation made calls it then dropped
+        assert!((a.theta[0] - 1.0).abs() < 1e-6, "{:?}", a.theta);
+        assert_eq!(before, a.evaluations);
+        assert!(
+            made > spec.evaluations,
+            "{made} calls, {} counted",
+            spec.evaluations
+        );
+        let bits = |t: &[f64]| t.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a.theta), bits(&spec.theta));
+        assert_eq!(a.cost.to_bits(), spec.cost.to_bits());
+        assert_eq!(a.evaluations, spec.evaluations);
     }
 
     #[test]

@@ -69,8 +69,8 @@ pub enum Horizon {
     /// Every sample.
     All,
     /// Each experiment up to its last training sample ([`Experiment::train_end`]): all that a
-    /// fit's residual reads. A causal family may stop there; its outputs after that point hold
-    /// no meaningful value and are not read.
+    /// fit's residual reads. A causal family may stop there: its outputs may then end at that
+    /// point, or hold no meaningful value after it; they are not read there.
     Train,
 }
 

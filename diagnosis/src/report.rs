@@ -342,6 +342,7 @@ pub fn build(
     // the recalibrations are one fit at a time: their Jacobians take the threads
     let lm = LmOptions {
         threads: opts.threads,
+        speculate: true,
         ..opts.lm
     };
     let first = engine::recalibrate(&p, lm)?;

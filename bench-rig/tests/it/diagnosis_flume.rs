@@ -160,14 +160,15 @@ fn a_fit_run_to_the_training_horizon_gives_the_whole_runs_training_residuals_to_
     use diagnosis::problem::Problem;
     let (rig, n) = rig_on_a_recording();
     let (effects, th) = busy_structure(&rig);
-    // the instrument: the short run really stops (NaN after the last training sample) and
+    // the instrument: the short run really stops (nothing after the last training sample) and
     // the structure really acts (its outputs differ from the nominal model's)
     let end = rig.experiments()[0].train_end();
     assert!(end > n / 2 && end < n, "train end {end} of {n}");
     let mut short = Vec::new();
     rig.simulate_to(&effects, &th, Horizon::Train, &mut short)
         .unwrap();
-    assert!(short[0][0][end - 1].is_finite() && short[0][0][end + 1].is_nan());
+    let inlet = &short[0][0];
+    assert!(inlet[end - 1].is_finite() && inlet.get(end).is_none_or(|v| v.is_nan()));
     let nominal: Vec<f64> = rig.base_params().iter().map(|p| p.value).collect();
     let p = Problem::new(&rig);
     let bare = p.residuals(&[], &nominal).unwrap().train_w;

@@ -163,7 +163,18 @@ impl Seiche {
         if self.kappa_per_m2 == 0.0 || self.period_s <= 0.0 {
             return;
         }
-        let w = 2.0 * std::f64::consts::PI / self.period_s;
+        self.step_at(self.omega(), dq_dt, dt_s);
+    }
+
+    /// Angular frequency `2 pi / period` \[rad/s\].
+    fn omega(&self) -> f64 {
+        2.0 * std::f64::consts::PI / self.period_s
+    }
+
+    /// [`Seiche::step`] at angular frequency `w` (the mode's own, computed once by a caller that
+    /// steps many times).
+    #[inline]
+    fn step_at(&mut self, w: f64, dq_dt: f64, dt_s: f64) {
         let acc = self.kappa_per_m2 * dq_dt - 2.0 * self.zeta * w * self.dz_m_s - w * w * self.z_m;
         self.dz_m_s += acc * dt_s;
         self.z_m += self.dz_m_s * dt_s;
@@ -178,11 +189,15 @@ impl Seiche {
         let mut m = *self;
         let mut q_prev = q_m3_s[0];
         let h = dt_s / 10.0;
+        let on = m.period_s > 0.0;
+        let w = m.omega();
         for (y, &q) in y_cm.iter_mut().zip(q_m3_s) {
             let f = (q - q_prev) / dt_s.max(1e-9);
             q_prev = q;
-            for _ in 0..10 {
-                m.step(f, h);
+            if on {
+                for _ in 0..10 {
+                    m.step_at(w, f, h);
+                }
             }
             *y += m.z_m * 100.0;
         }

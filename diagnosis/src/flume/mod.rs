@@ -326,15 +326,19 @@ impl Flume {
 
     /// The channels of one experiment from its levels and crest: the seiche modes on the levels,
     /// each probe's lag, offset and saturation, the potentiometer's offset on the crest.
+    /// Each channel is `len` samples long (the experiment's, or the horizon's: the samples after
+    /// it are not computed).
     fn outputs(
         &self,
         e: &FlumeEffects,
         lv: &Levels,
         mut crest: Vec<f64>,
-        dt: f64,
+        (dt, len): (f64, usize),
         o: &mut Vec<Vec<f64>>,
     ) {
-        let (mut lagoon_cm, mut sea_cm) = (lv.lagoon_cm.clone(), lv.sea_cm.clone());
+        let (mut lagoon_cm, mut sea_cm) = (lv.lagoon_cm[..len].to_vec(), lv.sea_cm[..len].to_vec());
+        crest.truncate(len);
+        // (a seiche reads its forcing flow only as far as the levels go)
         e.seiche.add_to(&mut sea_cm, &lv.weir_q, dt);
         e.lagoon_seiche.add_to(&mut lagoon_cm, &lv.inlet_q, dt);
         probe_effects(
@@ -582,7 +586,11 @@ impl Rig for Flume {
             for (i, (lv, crest)) in levels.into_iter().zip(crests).enumerate() {
                 match (lv, &res[i]) {
                     (Ok(lv), Ok(())) => {
-                        self.outputs(&us[i].effects, &lv, crest, dt, &mut outs[i][x])
+                        let len = match horizon {
+                            Horizon::All => ex.len(),
+                            Horizon::Train => ex.train_end(),
+                        };
+                        self.outputs(&us[i].effects, &lv, crest, (dt, len), &mut outs[i][x])
                     }
                     (Err(e), Ok(())) => res[i] = Err(e),
                     _ => {}
