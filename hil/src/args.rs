@@ -63,6 +63,9 @@ pub enum Side {
     External,
 }
 
+/// `--startup-timeout-s` when not given \[s\].
+pub const DEFAULT_STARTUP_TIMEOUT_S: f64 = 10.0;
+
 /// The transport options of `tidebench run` (flattened into it): in process, or over Zenoh
 /// with the node binaries and how they are started and paced.
 #[derive(clap::Args, Clone, Debug)]
@@ -93,11 +96,12 @@ pub struct HilArgs {
     /// Zenoh only: the key prefix of the rig (`<prefix>/sample`, `<prefix>/command`, ...).
     #[arg(long, default_value = wire::DEFAULT_PREFIX)]
     pub prefix: String,
-    /// Zenoh only: override the scenario's run length (e.g. a 10-minute real-time run).
+    /// Override the scenario's run length, s (a short in-process try, or a 10-minute real-time
+    /// run over Zenoh).
     #[arg(long)]
     pub duration_s: Option<f64>,
     /// Zenoh only: how long to wait for each peer to appear.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = DEFAULT_STARTUP_TIMEOUT_S)]
     pub startup_timeout_s: f64,
     /// Zenoh only: the run's nonce, 16 hex digits; the bench takes only records that carry it
     /// (docs/hil.md, "Who may write the record"). Default: a random one per run, passed to the
@@ -112,6 +116,31 @@ fn parse_run_nonce(s: &str) -> Result<RunNonce, String> {
 }
 
 impl HilArgs {
+    /// The Zenoh-only options this command line sets away from their defaults (`--mode`,
+    /// `--controller`, ...), by flag: each is refused without `--transport zenoh`, where it
+    /// would otherwise be ignored without a word.
+    pub fn zenoh_only_set(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        let mut flag = |set: bool, name: &'static str| {
+            if set {
+                v.push(name);
+            }
+        };
+        flag(self.mode != ModeArg::Lockstep, "--mode");
+        flag(self.controller != Side::Spawned, "--controller");
+        flag(self.plant != Side::Spawned, "--plant");
+        flag(!self.only.is_empty(), "--only");
+        flag(self.zenoh_config.is_some(), "--zenoh-config");
+        flag(self.port.is_some(), "--port");
+        flag(self.prefix != wire::DEFAULT_PREFIX, "--prefix");
+        flag(
+            self.startup_timeout_s != DEFAULT_STARTUP_TIMEOUT_S,
+            "--startup-timeout-s",
+        );
+        flag(self.run_nonce.is_some(), "--run-nonce");
+        v
+    }
+
     /// The controllers of `sc` this run is limited to: `--only`, or with an external controller
     /// the first of the scenario (it labels the run); `None`: all of them.
     pub fn only_names(&self, sc: &Scenario) -> Option<Vec<String>> {

@@ -80,7 +80,26 @@ fn from_summary(
         Some(p) => p.to_path_buf(),
         None => PathBuf::from(summary["scenario_file"].as_str().unwrap_or_default()),
     };
-    let sc = scenario::load(&path).map_err(|e| input(e.to_string()))?;
+    let sc = match (scenario_flag, load_named(&path)) {
+        (_, Ok(sc)) => sc,
+        (Some(_), Err(e)) => return Err(input(e.to_string())),
+        (None, Err(e)) => {
+            // the scenario file moved or was removed: the MCAP carries the run's own copy
+            let mcap = recording.with_extension("mcap");
+            if mcap.is_file() {
+                let mut s = from_mcap(&mcap, file_name)?;
+                s.warnings.push(format!(
+                    "{e}: the run's summary names it, so the scenario comes from the copy attached to {}",
+                    mcap.display()
+                ));
+                return Ok(s);
+            }
+            return Err(input(format!(
+                "{e} (the scenario file {} names): give the run's scenario with --scenario FILE",
+                summary_path.display()
+            )));
+        }
+    };
     let recorded = summary["model_digest"].as_str().unwrap_or("");
     let digest = model_digest(&sc.model_text);
     if recorded != digest {
@@ -97,6 +116,17 @@ fn from_summary(
         from: summary_path.display().to_string(),
         warnings: Vec::new(),
     })
+}
+
+/// The scenario at `path`, or the built-in default when `path` is the name a run on it records
+/// (`embedded:scenarios/paper-sinusoid.toml`).
+fn load_named(path: &Path) -> Result<Scenario, scenario::ScenarioError> {
+    let embedded = scenario::embedded_default()?;
+    if path == embedded.path {
+        Ok(embedded)
+    } else {
+        scenario::load(path)
+    }
 }
 
 fn from_flag(recording: &Path, path: &Path, file_name: &str) -> Result<Source, ReplayError> {

@@ -24,10 +24,19 @@ pub struct RunArgs {
 
 /// Runs the scenario and writes its outputs.
 pub fn run(a: &RunArgs) -> Result<Status, CliError> {
-    let mut sc = load::scenario(a.scenario.as_deref())?;
     let hil = &a.hil;
-    if let (TransportArg::Zenoh, Some(d)) = (hil.transport, hil.duration_s) {
-        // The plant emulator runs `d` s; the summary states the same run length.
+    let ignored = hil.zenoh_only_set();
+    if hil.transport == TransportArg::InProcess && !ignored.is_empty() {
+        return Err(CliError::input(format!(
+            "{} only apply with --transport zenoh (this run is in process); add --transport zenoh, or leave {} out",
+            ignored.join(", "),
+            if ignored.len() == 1 { "it" } else { "them" }
+        )));
+    }
+    let mut sc = load::scenario(a.scenario.as_deref())?;
+    if let Some(d) = hil.duration_s {
+        // In process or over Zenoh (where the plant emulator runs `d` s), the run is `d` s
+        // long and the summary says so.
         sc.periods_with_duration(d).map_err(CliError::input)?;
         *sc.file.scenario.duration_s.get_mut() = d;
     }

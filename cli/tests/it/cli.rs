@@ -109,3 +109,54 @@ fn check_exits_0_when_every_threshold_holds() {
     assert!(index.contains("paper-flood/report.html"), "{index}");
     assert!(dir.join("paper-flood/report.html").is_file());
 }
+
+#[test]
+fn zenoh_only_flags_without_transport_zenoh_are_refused_by_name_before_anything_runs() {
+    let out = tmp("zenoh-only-in-process").join("out");
+    let (code, _, stderr) = crate::common::tidebench(&[
+        "run",
+        "--mode",
+        "realtime",
+        "--duration-s",
+        "10",
+        "--controller",
+        "external",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{stderr}");
+    for said in ["--mode", "--controller", "--transport zenoh"] {
+        assert!(stderr.contains(said), "no `{said}` in: {stderr}");
+    }
+    // `--duration-s` applies in process too: it is not among the refused
+    assert!(!stderr.contains("--duration-s"), "{stderr}");
+    assert!(!out.exists(), "a refused run left {}", out.display());
+}
+
+#[test]
+fn duration_s_shortens_an_in_process_run_and_the_summary_says_so() {
+    let out = tmp("in-process-30s");
+    let o = Command::new(env!("CARGO_BIN_EXE_tidebench"))
+        .current_dir(std::env::temp_dir())
+        .args(["run", "--duration-s", "30", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(stdout.contains("run length 30 s"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["run_length_s"], 30.0);
+    let controllers = summary["controllers"].as_array().unwrap();
+    assert!(!controllers.is_empty());
+    for c in controllers {
+        let rec = out.join(c["recording"].as_str().unwrap());
+        let lines = std::fs::read_to_string(&rec).unwrap().lines().count();
+        // header, 300 periods of 0.1 s, the end-of-run marker
+        assert_eq!(lines, 1 + 300 + 1, "{}", rec.display());
+    }
+}

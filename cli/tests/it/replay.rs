@@ -71,3 +71,45 @@ fn replay_reproduces_catches_a_changed_gain_and_refuses_another_model() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("summary.json"), "{err}");
 }
+
+#[test]
+fn a_run_on_the_embedded_default_replays_without_being_told_its_scenario() {
+    let out = crate::common::tmp("replay-embedded");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tidebench"))
+        .current_dir(std::env::temp_dir())
+        .args(["run", "--duration-s", "20", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rec = out.join("recording-i-pi-rule.csv");
+    let (code, stdout, err) = tidebench(&["replay", rec.to_str().unwrap()]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    assert!(stdout.contains("200 commands"), "{stdout}");
+}
+
+#[test]
+fn a_moved_scenario_is_replayed_from_the_mcap_and_without_it_the_error_says_scenario() {
+    let dir = crate::common::tmp("replay-moved");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scen = crate::common::pi_scenario(&dir, 300.0);
+    let out = dir.join("out");
+    let (code, _, err) = tidebench(&[
+        "run",
+        scen.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    std::fs::remove_file(&scen).unwrap();
+    let rec = out.join("recording-pi-table-3.csv");
+    let (code, stdout, err) = tidebench(&["replay", rec.to_str().unwrap()]);
+    assert_eq!(code, 0, "{stdout}{err}");
+    assert!(
+        err.contains("attached to"),
+        "the warning says where it came from: {err}"
+    );
+    std::fs::remove_file(rec.with_extension("mcap")).unwrap();
+    let (code, stdout, err) = tidebench(&["replay", rec.to_str().unwrap()]);
+    assert_eq!(code, 2, "{stdout}{err}");
+    assert!(err.contains("--scenario"), "{err}");
+}
