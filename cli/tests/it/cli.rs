@@ -136,17 +136,14 @@ fn zenoh_only_flags_without_transport_zenoh_are_refused_by_name_before_anything_
 #[test]
 fn duration_s_shortens_an_in_process_run_and_the_summary_says_so() {
     let out = tmp("in-process-30s");
-    let o = Command::new(env!("CARGO_BIN_EXE_tidebench"))
-        .current_dir(std::env::temp_dir())
-        .args(["run", "--duration-s", "30", "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let (code, stdout, stderr) = crate::common::tidebench_outside(&[
+        "run",
+        "--duration-s",
+        "30",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
     assert!(stdout.contains("run length 30 s"), "{stdout}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();

@@ -8,6 +8,21 @@ pub fn tidebench(args: &[&str]) -> (i32, String, String) {
     testkit::run_bin(std::path::Path::new(env!("CARGO_BIN_EXE_tidebench")), args)
 }
 
+/// Runs the `tidebench` binary from the system's temporary folder, as a user outside the
+/// repository would; returns (exit code, stdout, stderr).
+pub fn tidebench_outside(args: &[&str]) -> (i32, String, String) {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tidebench"))
+        .current_dir(std::env::temp_dir())
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into(),
+        String::from_utf8_lossy(&o.stderr).into(),
+    )
+}
+
 /// The paper scenario with only its PI controller (no identification step), `duration_s` long,
 /// its model path made absolute, written as `dir/pi.toml`.
 pub fn pi_scenario(dir: &Path, duration_s: f64) -> PathBuf {

@@ -75,12 +75,14 @@ fn replay_reproduces_catches_a_changed_gain_and_refuses_another_model() {
 #[test]
 fn a_run_on_the_embedded_default_replays_without_being_told_its_scenario() {
     let out = crate::common::tmp("replay-embedded");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tidebench"))
-        .current_dir(std::env::temp_dir())
-        .args(["run", "--duration-s", "20", "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (code, _, err) = crate::common::tidebench_outside(&[
+        "run",
+        "--duration-s",
+        "20",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
     let rec = out.join("recording-i-pi-rule.csv");
     let (code, stdout, err) = tidebench(&["replay", rec.to_str().unwrap()]);
     assert_eq!(code, 0, "{stdout}{err}");

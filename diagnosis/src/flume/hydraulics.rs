@@ -314,48 +314,42 @@ pub fn step_lanes(
         .min(crest0_m.len())
         .min(crest1_m.len())
         .min(MAX_LANES);
-    let add = |s: &FlumeState, k: &[f64; 3], f: f64| FlumeState {
-        sea_m: s.sea_m + f * k[0],
-        lagoon_m: s.lagoon_m + f * k[1],
-        inlet_m3_s: s.inlet_m3_s + f * k[2],
-    };
     let mut mid = [0.0; MAX_LANES];
     let mut k1 = [[0.0; 3]; MAX_LANES];
-    let (mut k2, mut k3, mut k4) = (k1, k1, k1);
     for l in 0..m {
         mid[l] = 0.5 * (crest0_m[l] + crest1_m[l]);
         k1[l] = deriv(lanes[l].c, lanes[l].e, &s[l], crest0_m[l]);
     }
-    for l in 0..m {
-        k2[l] = deriv(
-            lanes[l].c,
-            lanes[l].e,
-            &add(&s[l], &k1[l], 0.5 * h_s),
-            mid[l],
-        );
-    }
-    for l in 0..m {
-        k3[l] = deriv(
-            lanes[l].c,
-            lanes[l].e,
-            &add(&s[l], &k2[l], 0.5 * h_s),
-            mid[l],
-        );
-    }
-    for l in 0..m {
-        k4[l] = deriv(
-            lanes[l].c,
-            lanes[l].e,
-            &add(&s[l], &k3[l], h_s),
-            crest1_m[l],
-        );
-    }
+    let k2 = stage(&lanes[..m], s, &k1, 0.5 * h_s, &mid);
+    let k3 = stage(&lanes[..m], s, &k2, 0.5 * h_s, &mid);
+    let k4 = stage(&lanes[..m], s, &k3, h_s, crest1_m);
     for l in 0..m {
         let w = |i: usize| (k1[l][i] + 2.0 * k2[l][i] + 2.0 * k3[l][i] + k4[l][i]) * h_s / 6.0;
         s[l].sea_m += w(0);
         s[l].lagoon_m += w(1);
         s[l].inlet_m3_s += w(2);
     }
+}
+
+/// One RK4 stage of [`step_lanes`] for each lane: the derivative at `s + f k` (`f` = a
+/// fraction of the step times the step) with the crest at `crest_m`.
+fn stage(
+    lanes: &[Lane],
+    s: &[FlumeState],
+    k: &[[f64; 3]; MAX_LANES],
+    f: f64,
+    crest_m: &[f64],
+) -> [[f64; 3]; MAX_LANES] {
+    let mut out = [[0.0; 3]; MAX_LANES];
+    for (l, ln) in lanes.iter().enumerate() {
+        let at = FlumeState {
+            sea_m: s[l].sea_m + f * k[l][0],
+            lagoon_m: s[l].lagoon_m + f * k[l][1],
+            inlet_m3_s: s[l].inlet_m3_s + f * k[l][2],
+        };
+        out[l] = deriv(ln.c, ln.e, &at, crest_m[l]);
+    }
+    out
 }
 
 /// Read the hydraulic constants from a plant-emulator model file's text.
