@@ -55,6 +55,9 @@ enum Cmd {
     /// commands; exit 1 at a divergence (naming its time) or when the recording was cut short
     /// (truncated), 0 when all of a complete recording's match, 2 when it is damaged.
     Replay(cmd::replay::ReplayArgs),
+    /// Print the shell completion script of every subcommand and option (bash, zsh, fish,
+    /// elvish, powershell), e.g. `tidebench completions bash > ~/.local/share/bash-completion/completions/tidebench`.
+    Completions(cmd::completions::CompletionsArgs),
 }
 
 fn main() -> ExitCode {
@@ -77,6 +80,7 @@ fn main() -> ExitCode {
         Cmd::Sweep(a) => cmd::sweep::run(&a),
         Cmd::SweepMerge(a) => cmd::sweep_merge::run(&a),
         Cmd::Replay(a) => cmd::replay::run(&a),
+        Cmd::Completions(a) => cmd::completions::run(&a),
     };
     error::exit_code(result)
 }

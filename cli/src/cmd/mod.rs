@@ -2,6 +2,7 @@
 //! or a [`crate::error::CliError`] (main turns either into the exit status).
 
 pub mod check;
+pub mod completions;
 pub mod conceal;
 pub mod design;
 pub mod diagnose;

@@ -157,3 +157,28 @@ fn duration_s_shortens_an_in_process_run_and_the_summary_says_so() {
         assert_eq!(lines, 1 + 300 + 1, "{}", rec.display());
     }
 }
+
+#[test]
+fn completions_give_each_shell_a_script_that_knows_every_subcommand() {
+    for shell in ["bash", "zsh", "fish"] {
+        let (code, stdout, stderr) = crate::common::tidebench(&["completions", shell]);
+        assert_eq!(code, 0, "{shell}: {stderr}");
+        for sub in [
+            "run",
+            "check",
+            "diagnose",
+            "replay",
+            "sweep-merge",
+            "completions",
+        ] {
+            assert!(stdout.contains(sub), "{shell}: no `{sub}` in the script");
+        }
+        // fish names a long option `-l transport`, the others `--transport`
+        assert!(
+            stdout.contains("transport"),
+            "{shell}: no run option in the script"
+        );
+    }
+    let (code, _, stderr) = crate::common::tidebench(&["completions", "no-such-shell"]);
+    assert_eq!(code, 2, "{stderr}");
+}
