@@ -32,9 +32,18 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
     let mut cases = Vec::new();
     let mut with_faults = Vec::new();
     let suite = out::claim(a.out.clone(), "check")?;
+    let mut slugs: Vec<String> = Vec::new();
     for p in &a.scenarios {
         let sc = load::scenario(Some(p))?;
-        let slug = bench_rig::run::slug(&sc.file.scenario.name);
+        // one folder and one JUnit suite per scenario file, also when two files share a
+        // scenario name: the second gets `<slug>-2` and its file in the suite's name
+        let base = bench_rig::run::slug(&sc.file.scenario.name);
+        let twins = slugs.iter().filter(|s| **s == base).count();
+        slugs.push(base.clone());
+        let slug = match twins {
+            0 => base,
+            n => format!("{base}-{}", n + 1),
+        };
         let held = match &a.out {
             Some(o) => out::claim_dir(o.join(&slug))?,
             None => out::claim(None, &sc.file.scenario.name)?,
@@ -48,7 +57,12 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
             Some(_) => format!("{slug}/report.html"),
             None => dir.join("report.html").display().to_string(),
         };
-        cases.extend(publish::suite_cases(&s, &href));
+        let mut these = publish::suite_cases(&s, &href);
+        if twins > 0 {
+            let label = format!("{} ({})", sc.file.scenario.name, p.display());
+            these.iter_mut().for_each(|c| c.scenario = label.clone());
+        }
+        cases.extend(these);
         if bench_rig::faults::enabled(&sc) {
             with_faults.push(s);
         }

@@ -182,3 +182,42 @@ fn completions_give_each_shell_a_script_that_knows_every_subcommand() {
     let (code, _, stderr) = crate::common::tidebench(&["completions", "no-such-shell"]);
     assert_eq!(code, 2, "{stderr}");
 }
+
+#[test]
+fn check_of_two_files_with_one_scenario_name_keeps_both_folders_and_both_suites() {
+    let dir = tmp("check-twins");
+    std::fs::create_dir_all(&dir).unwrap();
+    let a = crate::common::pi_variant(
+        &dir,
+        "a.toml",
+        &[("duration_s = 1440.0", "duration_s = 300.0")],
+    );
+    let b = crate::common::pi_variant(
+        &dir,
+        "b.toml",
+        &[("duration_s = 1440.0", "duration_s = 360.0")],
+    );
+    let out = dir.join("out");
+    let (code, stdout, stderr) = crate::common::tidebench(&[
+        "check",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(code == 0 || code == 1, "{stdout}{stderr}");
+    let sum = |f: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join(f).join("summary.json")).unwrap())
+            .unwrap()
+    };
+    // each file's run in its own folder: the second did not replace the first
+    assert_eq!(sum("paper-sinusoid")["run_length_s"], 300.0);
+    assert_eq!(sum("paper-sinusoid-2")["run_length_s"], 360.0);
+    let junit = std::fs::read_to_string(out.join("junit.xml")).unwrap();
+    let suites = junit.matches("<testsuite name=").count();
+    assert_eq!(suites, 2, "{junit}");
+    assert!(
+        junit.contains("b.toml"),
+        "the second suite names its file: {junit}"
+    );
+}
