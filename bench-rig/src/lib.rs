@@ -30,6 +30,7 @@ pub mod faults;
 pub mod faults_table;
 pub mod identify;
 pub mod laws;
+pub mod mcaps;
 pub mod recording;
 pub mod replay;
 pub mod report;

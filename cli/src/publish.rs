@@ -17,7 +17,7 @@ pub fn publish(
     let plant = summary::plant_for(sc, fidelity).map_err(|e| report_err(e.to_string()))?;
     let report =
         bench_rig::report::write(sc, &plant, s, dir).map_err(|e| report_err(e.to_string()))?;
-    let mcaps = bench_rig::report::write_mcaps(sc, s, dir).map_err(report_err)?;
+    let mcaps = bench_rig::mcaps::write(sc, s, dir).map_err(report_err)?;
     for (name, st) in &mcaps {
         if st.non_finite > 0 || st.dropped_rows > 0 {
             println!(

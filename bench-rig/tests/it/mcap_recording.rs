@@ -14,7 +14,7 @@ fn mcap_recording_reads_back_with_every_channel_and_attachment() {
     sc.file.comparisons.clear();
     let out = std::env::temp_dir().join(format!("tidebench-mcap-{}", std::process::id()));
     let summary = run_scenario(&sc, &out, None).unwrap();
-    let written = bench_rig::report::write_mcaps(&sc, &summary, &out).unwrap();
+    let written = bench_rig::mcaps::write(&sc, &summary, &out).unwrap();
     let (_, stats) = &written[0];
     let csv = out.join(&summary.controllers[0].run.recording);
     let header = std::fs::read_to_string(&csv)
