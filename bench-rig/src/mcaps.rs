@@ -26,7 +26,7 @@ pub fn write(
                 v.check.clone(),
                 format!(
                     "{} (value {}, limit {})",
-                    if v.passed { "pass" } else { "FAIL" },
+                    reports::verdict::Word::held(v.passed),
                     v.value,
                     v.limit
                 ),
@@ -46,6 +46,7 @@ pub fn write(
         run.insert("run_length_s".to_string(), summary.run_length_s.to_string());
         run.insert("seed".to_string(), summary.seed.to_string());
         run.insert("digest".to_string(), c.run.digest.clone());
+        run.insert("verdict".to_string(), c.verdict.to_string());
         let extras = McapExtras {
             time_column: "t_s".into(),
             topic_prefix: format!("/tidebench/{}", crate::run::slug(&c.run.name)),

@@ -7,6 +7,7 @@ use crate::laws::model_free_gains;
 use crate::run::{limits_for, run_controller, ControllerRun, Outcome, RunError};
 use crate::scenario::{ControllerSpec, DerivativeSpec, FidelitySpec, Scenario};
 use plant_emulator::{Fidelity, Plant};
+use reports::verdict::{Counts, Word};
 use serde::Serialize;
 use std::path::Path;
 use wire::Seconds;
@@ -30,20 +31,16 @@ pub struct ControllerSummary {
     /// Every threshold the scenario sets for the controller, `completed` (unless
     /// `must_complete = false`), and the `[faults.must_hold]` invariants.
     pub verdicts: Vec<Verdict>,
-    /// Every verdict passed (true when there is none).
-    pub passed: bool,
+    /// `fail` if a verdict failed; `pass` if they held and the scenario set a gate on this
+    /// controller (a threshold or a fault invariant); `ungated` when only the preconditions
+    /// (`completed`, `invalid_sample_fraction`) were checked (`verdict::word_of`).
+    pub verdict: Word,
 }
 
 impl ControllerSummary {
-    /// "pass", "FAIL", or "-" when the scenario sets no threshold for this controller.
+    /// The controller's verdict as its word (`pass`, `fail`, `ungated`).
     pub fn verdict_word(&self) -> &'static str {
-        if self.verdicts.is_empty() {
-            "-"
-        } else if self.passed {
-            "pass"
-        } else {
-            "FAIL"
-        }
+        self.verdict.as_str()
     }
 }
 
@@ -63,6 +60,8 @@ pub struct ComparisonResult {
     pub min_ratio: f64,
     /// `ratio >= min_ratio` (false for a NaN ratio), and both runs measured it: each completed
     /// and has enough valid samples in the metric's window (`verdict::MIN_VALID_FRACTION`).
+    /// Written as `"verdict": "pass"` or `"fail"`.
+    #[serde(rename = "verdict", serialize_with = "crate::verdict::pass_or_fail")]
     pub passed: bool,
     /// Why the comparison failed when the ratio alone does not say it (a run that did not
     /// complete, a window without enough valid samples); absent otherwise.
@@ -81,7 +80,7 @@ impl ComparisonResult {
             self.denominator,
             self.ratio,
             self.min_ratio,
-            if self.passed { "pass" } else { "FAIL" },
+            Word::held(self.passed),
             self.reason
                 .as_ref()
                 .map(|r| format!(" ({r})"))
@@ -123,8 +122,11 @@ pub struct Summary {
     pub controllers: Vec<ControllerSummary>,
     /// Every `[[compare]]` whose two controllers were run.
     pub comparisons: Vec<ComparisonResult>,
-    /// Every controller's verdicts and every comparison passed.
-    pub passed: bool,
+    /// The run's verdict over its controllers and comparisons (`Word::of_parts`): `fail` if one
+    /// failed, `pass` if none failed and one passed, `ungated` if nothing was gated.
+    pub verdict: Word,
+    /// How many controllers and comparisons got each word.
+    pub counts: Counts,
 }
 
 /// Failure to run a scenario at all.
@@ -265,7 +267,7 @@ fn verdicts(spec: &ControllerSpec, run: &ControllerRun) -> Vec<Verdict> {
     if t.must_complete.unwrap_or(true) {
         let done = run.outcome == Outcome::Completed;
         v.push(Verdict {
-            check: "completed".into(),
+            check: crate::verdict::COMPLETED.into(),
             limit: 1.0,
             value: done as u8 as f64,
             passed: done,
@@ -354,13 +356,13 @@ pub fn run_scenario_with(
                 run.true_error_metrics.as_ref().unwrap_or(&run.metrics),
             ));
         }
-        let passed = verdicts.iter().all(|v| v.passed);
+        let verdict = crate::verdict::word_of(&verdicts);
         controllers.push(ControllerSummary {
             parameters: parameters(spec),
             paper_itse_cm2_s2: spec.paper_itse_cm2_s2,
             design_check,
             verdicts,
-            passed,
+            verdict,
             run,
         });
     }
@@ -396,7 +398,11 @@ pub fn run_scenario_with(
             reason,
         });
     }
-    let passed = controllers.iter().all(|c| c.passed) && comparisons.iter().all(|c| c.passed);
+    let words: Vec<Word> = controllers
+        .iter()
+        .map(|c| c.verdict)
+        .chain(comparisons.iter().map(|c| Word::held(c.passed)))
+        .collect();
     let summary = Summary {
         tidebench_version: env!("CARGO_PKG_VERSION"),
         scenario: sc.file.scenario.name.clone(),
@@ -416,7 +422,8 @@ pub fn run_scenario_with(
         identification: id,
         controllers,
         comparisons,
-        passed,
+        verdict: Word::of_parts(words.iter().copied()),
+        counts: Counts::of(words),
     };
     let path = out_dir.join("summary.json");
     let json = serde_json::to_string_pretty(&summary)
@@ -466,7 +473,24 @@ pub fn table(s: &Summary) -> String {
     for c in &s.comparisons {
         out.push_str(&format!("  {}\n", c.line()));
     }
+    out.push_str(&verdict_line(s));
     out
+}
+
+/// `  verdict: pass (3 pass, 1 ungated: <names>)`: the run's word and what it rests on.
+fn verdict_line(s: &Summary) -> String {
+    let ungated: Vec<&str> = s
+        .controllers
+        .iter()
+        .filter(|c| c.verdict == Word::Ungated)
+        .map(|c| c.run.name.as_str())
+        .collect();
+    let names = if ungated.is_empty() {
+        String::new()
+    } else {
+        format!("; ungated, no threshold set: {}", ungated.join(", "))
+    };
+    format!("  verdict: {} ({}{names})\n", s.verdict, s.counts.line())
 }
 
 /// Lines naming each failed check and by how much, for `tidebench check`.

@@ -121,7 +121,8 @@ pub struct GateVerdict {
     pub value: f64,
     /// The gate's limit.
     pub max: f64,
-    /// `value <= max` (false for an infinite or NaN value).
+    /// `value <= max` (false for an infinite or NaN value); written `"verdict": "pass"|"fail"`.
+    #[serde(rename = "verdict", serialize_with = "crate::verdict::pass_or_fail")]
     pub passed: bool,
     /// Runs of the controller that did not measure the metric, and so counted as the worst.
     pub unmeasured_runs: u64,
@@ -144,8 +145,9 @@ pub struct SweepSummary {
     pub spreads: Vec<Spread>,
     /// Every `[[sweep.gate]]`'s verdict.
     pub gates: Vec<GateVerdict>,
-    /// Every gate passed (true without gates).
-    pub passed: bool,
+    /// `pass` when every gate passed, `fail` when one did not, `ungated` without gates (a
+    /// sweep that was asked nothing has not passed).
+    pub verdict: reports::verdict::Word,
     /// Every run, by index.
     pub results: Vec<SweepRun>,
 }
@@ -448,7 +450,9 @@ pub fn merge(sc: &Scenario, parts: &[SweepPart]) -> Result<SweepSummary, SweepEr
             .iter()
             .map(|p| format!("{}.{}", p.component, p.field))
             .collect(),
-        passed: gates.iter().all(|g| g.passed),
+        verdict: reports::verdict::Word::of_parts(
+            gates.iter().map(|g| reports::verdict::Word::held(g.passed)),
+        ),
         spreads,
         gates,
         results,

@@ -2,8 +2,9 @@
 //! give verdicts), and the rule that no gate passes on nothing: a figure taken over a window
 //! with too few valid samples is not a measurement.
 
+use reports::verdict::Word;
 use reports::TrackingMetrics;
-use serde::Serialize;
+use serde::{Serialize, Serializer};
 
 /// The smallest share of a window's control periods whose tracking error must be finite (a
 /// valid sample) before any figure taken over that window may pass a gate: 0.95.
@@ -26,6 +27,33 @@ pub const MAX_INVALID_FRACTION: f64 = 0.05;
 /// was not finite must be at most `1 - MIN_VALID_FRACTION`.
 pub const INVALID_SAMPLE_FRACTION: &str = "invalid_sample_fraction";
 
+/// The name of the verdict a run gets unless its thresholds say `must_complete = false`.
+pub const COMPLETED: &str = "completed";
+
+/// Whether `check` is a precondition of a measurement ([`COMPLETED`], [`INVALID_SAMPLE_FRACTION`])
+/// rather than a gate the scenario sets on the run: a precondition can fail a run, but a run
+/// that only met its preconditions was not asked anything, so it is `ungated`, not `pass`.
+pub fn is_precondition(check: &str) -> bool {
+    check == COMPLETED || check == INVALID_SAMPLE_FRACTION
+}
+
+/// The verdict of a set of checks: `fail` if one failed, `pass` if they held and one of them
+/// is a gate (not a [precondition](is_precondition)), `ungated` otherwise.
+pub fn word_of(verdicts: &[Verdict]) -> Word {
+    if verdicts.iter().any(|v| !v.passed) {
+        Word::Fail
+    } else if verdicts.iter().any(|v| !is_precondition(&v.check)) {
+        Word::Pass
+    } else {
+        Word::Ungated
+    }
+}
+
+/// Writes a gate's `passed` as the vocabulary's `pass` or `fail` (summary.json says `verdict`).
+pub fn pass_or_fail<S: Serializer>(passed: &bool, s: S) -> Result<S::Ok, S::Error> {
+    Word::held(*passed).serialize(s)
+}
+
 /// One threshold and how the run fared against it.
 #[derive(Clone, Debug, Serialize)]
 pub struct Verdict {
@@ -42,7 +70,9 @@ pub struct Verdict {
     /// What the run measured, in the same unit (`completed`: 1 if it ran every period, else 0).
     pub value: f64,
     /// Whether the run held the threshold: `value <= limit` over a window with enough valid
-    /// samples, or for `completed` whether the run completed.
+    /// samples, or for `completed` whether the run completed. summary.json writes it as
+    /// `"verdict": "pass"` or `"fail"`.
+    #[serde(rename = "verdict", serialize_with = "pass_or_fail")]
     pub passed: bool,
     /// Why the verdict failed when `value <= limit` alone does not say it: the window it was
     /// taken over is empty or has too few valid samples (e.g. `valid samples 0 of 14400 (min

@@ -4,7 +4,11 @@
 use crate::error::CliError;
 use bench_rig::scenario::{FidelitySpec, Scenario};
 use bench_rig::summary::{self, Summary};
+use reports::verdict::Word;
 use std::path::Path;
+
+/// Why a controller is `ungated` (JUnit's `<skipped>` message, index.html's "why").
+pub const UNGATED: &str = "no threshold is set for this controller ([controller.thresholds] or [faults.must_hold]): ungated, not passed";
 
 /// Writes report.html, its figures and the MCAP recordings beside summary.json.
 pub fn publish(
@@ -44,12 +48,15 @@ pub fn suite_cases(s: &Summary, report_href: &str) -> Vec<reports::suite::SuiteC
         .map(|c| reports::suite::SuiteCase {
             scenario: s.scenario.clone(),
             case: c.run.name.clone(),
-            passed: c.passed,
-            failures: failures
-                .iter()
-                .filter(|f| f.starts_with(&format!("{} / {}:", s.scenario, c.run.name)))
-                .cloned()
-                .collect(),
+            verdict: c.verdict,
+            failures: match c.verdict {
+                Word::Ungated => vec![UNGATED.into()],
+                _ => failures
+                    .iter()
+                    .filter(|f| f.starts_with(&format!("{} / {}:", s.scenario, c.run.name)))
+                    .cloned()
+                    .collect(),
+            },
             wall_time_s: c.run.wall_time_s,
             itse_cm2_s2: Some(c.run.metrics.itse_cm2_s2),
             max_abs_error_after_transient_cm: Some(c.run.metrics.max_abs_error_after_transient_cm),
@@ -63,7 +70,7 @@ pub fn suite_cases(s: &Summary, report_href: &str) -> Vec<reports::suite::SuiteC
                 "compare: {} {} / {} >= {}",
                 c.metric, c.numerator, c.denominator, c.min_ratio
             ),
-            passed: c.passed,
+            verdict: Word::held(c.passed),
             failures: if c.passed {
                 vec![]
             } else {

@@ -8,6 +8,7 @@
 //! - [`chart`]: line and scatter charts as SVG and PNG (plotters), with min/max decimation.
 //! - [`page`]: the one-page HTML report of a run, its figures and the inlet's ps.
 //! - [`suite`]: the index page and JUnit XML of a `tidebench check` suite.
+//! - [`verdict`]: the one verdict vocabulary (pass, fail, ungated, error) every output uses.
 //! - [`mcap_file`]: a recording as MCAP (a channel per signal with its unit, attachments, metadata).
 //!
 //! Architecture invariant: this crate knows numbers and their units, not the plant, the controller
@@ -20,5 +21,6 @@ pub mod metrics;
 pub mod page;
 pub mod suite;
 pub mod table;
+pub mod verdict;
 
 pub use metrics::{MetricsAccumulator, TrackingMetrics};

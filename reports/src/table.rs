@@ -13,7 +13,7 @@ pub struct Row<'a> {
     pub paper_itse_cm2_s2: Option<f64>,
     /// Real-time factor of the run (simulated seconds per wall-clock second).
     pub real_time_factor: f64,
-    /// Outcome of the threshold checks: "pass", "FAIL", or "-" when none are set.
+    /// The controller's verdict, a word of [`crate::verdict::Word`] (`pass`, `fail`, `ungated`).
     pub verdict: &'a str,
 }
 
@@ -132,12 +132,12 @@ mod tests {
                 metrics: &m,
                 paper_itse_cm2_s2: None,
                 real_time_factor: 1e5,
-                verdict: "FAIL",
+                verdict: "fail",
             },
         ];
         let t = render("title", &rows);
         assert_eq!(t.lines().count(), 1 + 2 + 1 + 2);
         assert!(t.contains("55060"));
-        assert!(t.contains("FAIL"));
+        assert!(t.contains("fail"));
     }
 }

@@ -126,7 +126,7 @@ fn summary_with(
 fn every_threshold_and_the_comparison_fail_with_the_reason_when_the_run_measured_nothing() {
     let good = summary_with("nothing-lib-good", |_| {});
     assert!(
-        good.passed,
+        good.verdict == reports::verdict::Word::Pass,
         "the normal case: {:?}",
         bench_rig::summary::failures(&good)
     );
@@ -138,7 +138,7 @@ fn every_threshold_and_the_comparison_fail_with_the_reason_when_the_run_measured
         let n = r.metrics.samples;
         r.metrics = metrics(n, |_| f64::NAN);
     });
-    assert!(!bad.passed);
+    assert_eq!(bad.verdict, reports::verdict::Word::Fail);
     let a = &bad.controllers[0];
     for check in [
         "itse_cm2_s2",
@@ -157,7 +157,7 @@ fn every_threshold_and_the_comparison_fail_with_the_reason_when_the_run_measured
         );
     }
     // B has no threshold of its own, and still fails: its run measured nothing.
-    assert!(!bad.controllers[1].passed);
+    assert_eq!(bad.controllers[1].verdict, reports::verdict::Word::Fail);
     let lines = bench_rig::summary::failures(&bad);
     assert!(
         lines.iter().any(
@@ -300,7 +300,7 @@ fn a_sweep_gate_reaching_a_run_that_did_not_complete_or_measured_nothing_fails_w
     // The shipped gate: i-PI's ITSE, q = 0.95, max 300.
     let good = merged((0..20).map(|_| figures(true, 100.0, 14400)).collect());
     assert!(
-        good.passed && good.gates[0].reason.is_none(),
+        good.verdict == reports::verdict::Word::Pass && good.gates[0].reason.is_none(),
         "{:?}",
         good.gates
     );
@@ -311,7 +311,7 @@ fn a_sweep_gate_reaching_a_run_that_did_not_complete_or_measured_nothing_fails_w
     runs[3] = figures(false, 1.0, 14400);
     let one = merged(runs.clone());
     assert!(
-        one.passed && one.gates[0].unmeasured_runs == 1,
+        one.verdict == reports::verdict::Word::Pass && one.gates[0].unmeasured_runs == 1,
         "{:?}",
         one.gates
     );
@@ -327,8 +327,37 @@ fn a_sweep_gate_reaching_a_run_that_did_not_complete_or_measured_nothing_fails_w
     // Every run's ITSE non-finite or unmeasured: a quantile over no finite value fails.
     let none = merged((0..4).map(|_| figures(true, f64::NAN, 14400)).collect());
     assert!(
-        !none.passed && none.gates[0].reason.is_some(),
+        none.verdict == reports::verdict::Word::Fail && none.gates[0].reason.is_some(),
         "{:?}",
         none.gates
     );
+}
+
+#[test]
+fn a_sweep_without_a_gate_is_ungated_not_passed() {
+    let text = std::fs::read_to_string(repo().join("scenarios/robustness.toml"))
+        .unwrap()
+        .replacen("runs = 200", "runs = 2", 1);
+    let cut = text.find("[[sweep.gate]]").unwrap();
+    let sc = scenario::parse(&text[..cut], &repo().join("scenarios/robustness.toml")).unwrap();
+    let part = SweepPart {
+        scenario: "robustness".into(),
+        runs: 2,
+        partition: (1, 1),
+        parameters: Vec::new(),
+        results: (0..2)
+            .map(|i| SweepRun {
+                i,
+                seed: i,
+                factors: Vec::new(),
+                controllers: vec![figures(true, 100.0, 14400)],
+            })
+            .collect(),
+    };
+    let s = sweep::merge(&sc, &[part]).unwrap();
+    assert!(s.gates.is_empty());
+    assert_eq!(s.verdict, reports::verdict::Word::Ungated);
+    // the instrument: the same runs under the shipped gates pass
+    let gated = merged((0..2).map(|_| figures(true, 100.0, 14400)).collect());
+    assert_eq!(gated.verdict, reports::verdict::Word::Pass);
 }

@@ -3,9 +3,12 @@
 
 use crate::error::{CliError, Status};
 use crate::{load, out, publish};
+use bench_rig::scenario::{FidelitySpec, Scenario};
 use bench_rig::summary;
 use hil::args::FidelityArg;
-use std::path::PathBuf;
+use reports::suite::SuiteCase;
+use reports::verdict::{Counts, Word};
+use std::path::{Path, PathBuf};
 
 /// `tidebench check`.
 #[derive(clap::Args)]
@@ -25,16 +28,38 @@ pub struct CheckArgs {
     faults_table: Option<PathBuf>,
 }
 
-/// Runs every scenario; [`Status::Finding`] when a threshold is broken.
+/// Loads and validates every scenario before running any; [`Status::Finding`] when a
+/// threshold is broken. A file that does not load or does not fit its model is an `<error>`
+/// in junit.xml and a row of index.html, and then nothing runs (exit 2).
 pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
     let fidelity = a.fidelity.map(FidelityArg::spec);
+    let suite = out::claim(a.out.clone(), "check")?;
+    let loaded: Vec<Result<Scenario, CliError>> =
+        a.scenarios.iter().map(|p| validated(p, fidelity)).collect();
+    let bad: Vec<(&PathBuf, &CliError)> = a
+        .scenarios
+        .iter()
+        .zip(&loaded)
+        .filter_map(|(p, r)| r.as_ref().err().map(|e| (p, e)))
+        .collect();
+    if !bad.is_empty() {
+        let cases: Vec<SuiteCase> = bad.iter().map(|(p, e)| error_case(p, e)).collect();
+        write_suite(suite.path(), &cases)?;
+        for (_, e) in &bad {
+            eprintln!("error: {e}");
+        }
+        return Err(CliError::Input(format!(
+            "{} of {} scenario file(s) did not load, so none was run (each is an <error> in junit.xml)",
+            bad.len(),
+            a.scenarios.len()
+        )));
+    }
+    let scenarios: Vec<Scenario> = loaded.into_iter().filter_map(Result::ok).collect();
     let mut failed = Vec::new();
     let mut cases = Vec::new();
     let mut with_faults = Vec::new();
-    let suite = out::claim(a.out.clone(), "check")?;
     let mut slugs: Vec<String> = Vec::new();
-    for p in &a.scenarios {
-        let sc = load::scenario(Some(p))?;
+    for (p, sc) in a.scenarios.iter().zip(&scenarios) {
         // one folder and one JUnit suite per scenario file, also when two files share a
         // scenario name: the second gets `<slug>-2` and its file in the suite's name
         let base = bench_rig::run::slug(&sc.file.scenario.name);
@@ -49,9 +74,9 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
             None => out::claim(None, &sc.file.scenario.name)?,
         };
         let dir = held.path();
-        let s = summary::run_scenario_with(&sc, dir, fidelity, None, &mut load::timed_run)?;
+        let s = summary::run_scenario_with(sc, dir, fidelity, None, &mut load::timed_run)?;
         print!("{}", summary::table(&s));
-        publish::publish(&sc, &s, dir, fidelity)?;
+        publish::publish(sc, &s, dir, fidelity)?;
         failed.extend(summary::failures(&s));
         let href = match &a.out {
             Some(_) => format!("{slug}/report.html"),
@@ -63,13 +88,10 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
             these.iter_mut().for_each(|c| c.scenario = label.clone());
         }
         cases.extend(these);
-        if bench_rig::faults::enabled(&sc) {
+        if bench_rig::faults::enabled(sc) {
             with_faults.push(s);
         }
     }
-    let suite_dir = suite.path();
-    let index = suite_dir.join("index.html");
-    let junit = suite_dir.join("junit.xml");
     if let Some(path) = &a.faults_table {
         let runs: Vec<&summary::Summary> = with_faults.iter().collect();
         let md = bench_rig::faults_table::markdown(&runs, &path.display().to_string());
@@ -77,23 +99,56 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
         std::fs::write(path, &md).map_err(|e| CliError::io(path, e))?;
         println!("check: wrote {}", path.display());
     }
-    std::fs::write(
-        &index,
-        reports::suite::index_html("tidebench check", &cases),
-    )
-    .and_then(|_| std::fs::write(&junit, reports::suite::junit_xml("tidebench check", &cases)))
-    .map_err(|e| CliError::io(suite_dir, e))?;
-    println!("check: wrote {} and {}", index.display(), junit.display());
+    write_suite(suite.path(), &cases)?;
+    let counts = Counts::of(cases.iter().map(|c| c.verdict));
     if failed.is_empty() {
         println!(
-            "check: {} scenario(s), every threshold holds",
-            a.scenarios.len()
+            "check: {} scenario(s), {}: every threshold set holds",
+            a.scenarios.len(),
+            counts.line()
         );
         return Ok(Status::Done);
     }
     for f in &failed {
-        eprintln!("FAIL {f}");
+        eprintln!("fail: {f}");
     }
-    eprintln!("check: {} threshold(s) broken", failed.len());
+    eprintln!(
+        "check: {} threshold(s) broken ({})",
+        failed.len(),
+        counts.line()
+    );
     Ok(Status::Finding)
+}
+
+/// The scenario at `p`, loaded and checked against its model (every field, the initial level,
+/// the faults), as a run would check it, but without running anything.
+fn validated(p: &Path, fidelity: Option<FidelitySpec>) -> Result<Scenario, CliError> {
+    let sc = load::scenario(Some(p))?;
+    summary::plant_for(&sc, fidelity)?;
+    Ok(sc)
+}
+
+/// The `<error>` row of a file that did not load: its path as the suite, the error as the why.
+fn error_case(p: &Path, e: &CliError) -> SuiteCase {
+    SuiteCase {
+        scenario: p.display().to_string(),
+        case: "load and validate the scenario".into(),
+        verdict: Word::Error,
+        failures: vec![e.to_string()],
+        wall_time_s: 0.0,
+        itse_cm2_s2: None,
+        max_abs_error_after_transient_cm: None,
+        report_href: None,
+    }
+}
+
+/// index.html and junit.xml of `cases` in the suite's folder.
+fn write_suite(dir: &Path, cases: &[SuiteCase]) -> Result<(), CliError> {
+    let index = dir.join("index.html");
+    let junit = dir.join("junit.xml");
+    std::fs::write(&index, reports::suite::index_html("tidebench check", cases))
+        .and_then(|_| std::fs::write(&junit, reports::suite::junit_xml("tidebench check", cases)))
+        .map_err(|e| CliError::io(dir, e))?;
+    println!("check: wrote {} and {}", index.display(), junit.display());
+    Ok(())
 }

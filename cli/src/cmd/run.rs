@@ -18,6 +18,10 @@ pub struct RunArgs {
     /// Override the scenario's stepper fidelity.
     #[arg(long, value_enum)]
     fidelity: Option<FidelityArg>,
+    /// Exit 1 when a verdict is `fail` (a threshold or comparison broken); without it a run
+    /// reports its verdicts and exits 0 (`check` always gates).
+    #[arg(long)]
+    strict: bool,
     #[command(flatten)]
     hil: HilArgs,
 }
@@ -68,5 +72,11 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
     print!("{}", summary::table(&s));
     println!("  wrote {}", dir.join("summary.json").display());
     publish::publish(&sc, &s, dir, fidelity)?;
+    if a.strict && s.verdict == reports::verdict::Word::Fail {
+        for f in summary::failures(&s) {
+            eprintln!("fail: {f}");
+        }
+        return Ok(Status::Finding);
+    }
     Ok(Status::Done)
 }

@@ -147,13 +147,16 @@ pub fn write_sweep_summary(
             g.quantile,
             g.value,
             g.max,
-            if g.passed { "pass" } else { "FAIL" },
+            reports::verdict::Word::held(g.passed),
             g.reason
                 .as_ref()
                 .map(|r| format!(" ({r})"))
                 .unwrap_or_default()
         );
         failed |= !g.passed;
+    }
+    if s.gates.is_empty() {
+        println!("  sweep: ungated (the scenario's [sweep] sets no [[sweep.gate]])");
     }
     println!("  wrote {}", path.display());
     Ok(if failed {

@@ -74,7 +74,7 @@ fn check_exits_1_and_names_the_broken_threshold_and_by_how_much() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
-        err.contains("FAIL paper-sinusoid / i-PI (rule): itse_cm2_s2 ="),
+        err.contains("fail: paper-sinusoid / i-PI (rule): itse_cm2_s2 ="),
         "{err}"
     );
     assert!(err.contains("exceeds the limit 0.001 by"), "{err}");
@@ -98,7 +98,7 @@ fn check_exits_0_when_every_threshold_holds() {
         "{stdout}{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    assert!(stdout.contains("every threshold holds"), "{stdout}");
+    assert!(stdout.contains("every threshold set holds"), "{stdout}");
     // The suite's index page and JUnit XML, a testcase per controller and comparison.
     let junit = std::fs::read_to_string(dir.join("junit.xml")).unwrap();
     assert!(

@@ -24,3 +24,4 @@ mod saint_venant_loop;
 mod sane_values;
 mod sweep;
 mod tune;
+mod verdicts;

@@ -226,14 +226,14 @@ fn a_duration_flag_shorter_than_the_transient_runs_but_its_after_transient_gates
     let s: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     let c = &s["controllers"][0];
-    assert_eq!(c["passed"], false, "{c}");
+    assert_eq!(c["verdict"], "fail", "{c}");
     let verdicts = c["verdicts"].as_array().unwrap();
     // the instrument: the run has verdicts, and the failing one says why
     assert!(!verdicts.is_empty());
     assert!(
         verdicts
             .iter()
-            .any(|v| v["passed"] == false && v["reason"].is_string()),
+            .any(|v| v["verdict"] == "fail" && v["reason"].is_string()),
         "{verdicts:?}"
     );
 }

@@ -47,7 +47,8 @@ fn written(dir: &Path) -> Vec<PathBuf> {
 }
 
 /// Runs `tidebench <cmd> bad.toml --out out` and asserts exit 2, a message at `file:line:`
-/// naming `field` and holding every needle, and nothing written. Returns stderr.
+/// naming `field` and holding every needle, and nothing written (for `check`, nothing but
+/// junit.xml and index.html with the error). Returns stderr.
 fn refused(cmd: &str, tag: &str, text: &str, model_text: &str, at: (&str, usize)) -> String {
     refused_with(cmd, tag, text, model_text, at, &[])
 }
@@ -74,7 +75,14 @@ fn refused_with(
     for n in needles {
         assert!(err.contains(n), "{tag}: `{n}` missing in: {err}");
     }
-    let files = written(&out);
+    let mut files = written(&out);
+    if cmd == "check" {
+        // check reports a bad input as an <error> in junit.xml (and a row of index.html), and
+        // runs nothing
+        let junit = std::fs::read_to_string(out.join("junit.xml")).unwrap_or_default();
+        assert!(junit.contains("<error message=\""), "{tag}: {junit}");
+        files.retain(|p| !p.ends_with("junit.xml") && !p.ends_with("index.html"));
+    }
     assert!(files.is_empty(), "{tag}: wrote {files:?}");
     err
 }

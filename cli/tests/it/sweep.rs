@@ -116,7 +116,7 @@ fn a_broken_gate_exits_1() {
         dir.join("o").to_str().unwrap(),
     ]);
     assert_eq!(code, 1, "{out}{err}");
-    assert!(out.contains("FAIL"), "{out}");
+    assert!(out.contains("): fail"), "{out}");
 }
 
 #[test]

@@ -276,7 +276,7 @@ probability = 0.3
         let (held, lost) = r.verdict(name, "invalid_sample_fraction");
         assert!(!held && lost > 0.1 && lost < 0.3, "{name}: {lost}");
     }
-    assert!(!r.summary.passed);
+    assert_eq!(r.summary.verdict, reports::verdict::Word::Fail);
 }
 
 #[test]
@@ -295,7 +295,7 @@ value_cm = 120.0
     let bad = run("oor-bad", &format!("{must}{fault}"));
     let (passed, value) = bad.verdict("PI", "safe_state_within_periods");
     assert!(!passed && value > 2.0, "{value}");
-    assert!(!bad.summary.passed);
+    assert_eq!(bad.summary.verdict, reports::verdict::Word::Fail);
     let f = summary::failures(&bad.summary);
     assert!(
         f.iter().any(|l| l.contains("safe_state_within_periods")),

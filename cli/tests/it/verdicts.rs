@@ -1,0 +1,182 @@
+//! One verdict vocabulary (pass, fail, ungated, error) in the terminal, summary.json,
+//! index.html, junit.xml and the MCAP metadata; `run --strict`; `check` validates every input
+//! before it runs any.
+
+use crate::common::{pi_variant, tidebench_outside, tmp};
+
+fn json(path: &std::path::Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+fn read(path: &std::path::Path) -> String {
+    std::fs::read_to_string(path).unwrap()
+}
+
+#[test]
+fn a_controller_without_a_threshold_is_ungated_in_every_output_not_passed() {
+    let dir = tmp("verdict-ungated");
+    let out = dir.join("run");
+    let (code, stdout, stderr) =
+        tidebench_outside(&["run", "--duration-s", "300", "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    // the instrument: the gated controllers pass, so a word other than `pass` is not noise
+    let s = json(&out.join("summary.json"));
+    let word = |i: usize| s["controllers"][i]["verdict"].as_str().unwrap().to_string();
+    assert_eq!((word(0), word(1)), ("pass".into(), "pass".into()), "{s}");
+    assert_eq!(s["controllers"][2]["name"], "i-PI (Table 3, literal)");
+    assert_eq!(word(2), "ungated");
+    assert_eq!(s["counts"]["ungated"], 1, "{s}");
+    assert!(
+        s.get("passed").is_none(),
+        "one vocabulary: no `passed` beside `verdict`"
+    );
+    let row = stdout
+        .lines()
+        .find(|l| l.contains("i-PI (Table 3, literal)"))
+        .unwrap();
+    assert!(row.trim_end().ends_with("ungated"), "{row}");
+    assert!(
+        stdout.contains("ungated, no threshold set: i-PI (Table 3, literal)"),
+        "{stdout}"
+    );
+    let mcap = out.join("recording-i-pi-table-3-literal.mcap");
+    let p = reports::mcap_file::read_provenance(&mcap).unwrap();
+    assert_eq!(p.meta("run", "verdict"), Some("ungated"));
+    let html = read(&out.join("report.html"));
+    assert!(html.contains(">ungated<"), "report.html names the word");
+}
+
+#[test]
+fn check_writes_an_ungated_controller_as_skipped_in_junit() {
+    let dir = tmp("verdict-skipped");
+    let sc = dir.join("sinusoid.toml");
+    let text = read(&crate::common::repo().join("scenarios/paper-sinusoid.toml"))
+        .replace(
+            "../models/padova-flume.toml",
+            crate::common::repo()
+                .join("models/padova-flume.toml")
+                .to_str()
+                .unwrap(),
+        )
+        .replace("duration_s = 1440.0", "duration_s = 300.0");
+    std::fs::write(&sc, text).unwrap();
+    let out = dir.join("check");
+    let (code, stdout, stderr) = tidebench_outside(&[
+        "check",
+        sc.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let x = read(&out.join("junit.xml"));
+    let doc = roxmltree::Document::parse(&x).unwrap();
+    let case = |name: &str| {
+        doc.descendants()
+            .find(|n| n.has_tag_name("testcase") && n.attribute("name") == Some(name))
+            .unwrap()
+    };
+    let has = |name: &str, tag: &str| case(name).children().any(|c| c.has_tag_name(tag));
+    assert!(!has("PI (Table 3)", "skipped") && !has("PI (Table 3)", "failure"));
+    assert!(has("i-PI (Table 3, literal)", "skipped"), "{x}");
+    assert!(x.contains("skipped=\"1\""), "{x}");
+    let index = read(&out.join("index.html"));
+    assert!(
+        index.contains("<td class=\"ungated\">ungated</td>"),
+        "{index}"
+    );
+    assert!(stdout.contains("1 ungated"), "{stdout}");
+}
+
+#[test]
+fn run_strict_exits_1_on_a_broken_threshold_and_plain_run_exits_0() {
+    let dir = tmp("verdict-strict");
+    let sc = pi_variant(
+        &dir,
+        "tight.toml",
+        &[
+            ("duration_s = 1440.0", "duration_s = 120.0"),
+            ("transient_s = 240.0", "transient_s = 60.0"),
+            ("itse_max_cm2_s2 = 30000.0", "itse_max_cm2_s2 = 0.001"),
+        ],
+    );
+    let run = |strict: bool, name: &str| {
+        let out = dir.join(name);
+        let mut args = vec!["run", sc.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        if strict {
+            args.push("--strict");
+        }
+        let r = tidebench_outside(&args);
+        (r, json(&out.join("summary.json")))
+    };
+    let ((code, stdout, stderr), s) = run(false, "plain");
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert_eq!(
+        s["verdict"], "fail",
+        "the instrument: the threshold is broken"
+    );
+    let ((code, stdout, stderr), s) = run(true, "strict");
+    assert_eq!(code, 1, "{stdout}{stderr}");
+    assert_eq!(s["verdict"], "fail");
+    assert!(
+        stderr.contains("fail: paper-sinusoid / PI (Table 3): itse_cm2_s2"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn check_validates_every_file_before_running_any_and_writes_an_error_for_each_bad_one() {
+    let dir = tmp("verdict-validate");
+    let good = pi_variant(
+        &dir,
+        "good.toml",
+        &[
+            ("duration_s = 1440.0", "duration_s = 60.0"),
+            ("transient_s = 240.0", "transient_s = 30.0"),
+        ],
+    );
+    let unreachable = pi_variant(
+        &dir,
+        "unreachable.toml",
+        &[("initial_level_cm = 33.5", "initial_level_cm = 80.0")],
+    );
+    let missing = dir.join("missing.toml");
+    let out = dir.join("check");
+    let args = [
+        "check",
+        good.to_str().unwrap(),
+        missing.to_str().unwrap(),
+        unreachable.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let (code, stdout, stderr) = tidebench_outside(&args);
+    assert_eq!(code, 2, "{stdout}{stderr}");
+    assert!(
+        !out.join("paper-sinusoid").exists(),
+        "the good file was not run while another was bad"
+    );
+    let x = read(&out.join("junit.xml"));
+    let doc = roxmltree::Document::parse(&x).unwrap();
+    let errors: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("error"))
+        .map(|n| n.attribute("message").unwrap())
+        .collect();
+    assert_eq!(errors.len(), 2, "{x}");
+    assert!(errors[0].contains("missing.toml") && errors[0].contains("cannot read"));
+    assert!(errors[1].contains("unreachable.toml") && errors[1].contains("initial_level_cm"));
+    assert!(read(&out.join("index.html")).contains("<td class=\"error\">error</td>"));
+    assert!(
+        stderr.contains("2 of 3 scenario file(s) did not load"),
+        "{stderr}"
+    );
+    // the same check without the bad files runs
+    let (code, stdout, stderr) = tidebench_outside(&[
+        "check",
+        good.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert!(out.join("paper-sinusoid/summary.json").is_file());
+}
