@@ -18,13 +18,17 @@
 //! No data lost: a block is handed over at least every [`RecorderOptions::flush_every_rows`]
 //! rows (default: one second of run time, [`RecorderOptions::for_period`]) and the writer flushes
 //! the file after every block, so a process killed at any moment leaves every row up to the last
-//! flush on disk. A run that finishes ([`Recorder::finish`]) ends the file with one marker line,
-//! `# end rows=<n> last_t_s=<t> digest=<hex>`; a file without it was cut short, and
-//! [`readback::check`] says where ("truncated after row N at t=... s"). A write error (disk full,
+//! flush on disk. A run that finishes ([`Recorder::finish`]) writes its end record (rows, last
+//! `t_s`, digest) into a sidecar, `recording-X.end.json` ([`end`]), so the CSV holds nothing but
+//! its header and rows and pandas, polars or a spreadsheet read it with default options; a
+//! recording without its sidecar was cut short, and [`readback::check`] says where ("truncated
+//! after row N at t=... s"). Recordings from before the sidecar ended with a marker line
+//! ([`END_MARKER`]); they still read back as complete. A write error (disk full,
 //! a vanished disk) stops the run cleanly: [`Recorder::row`] returns the writer's own error, and
 //! what was written before stays in the file. A folder reused after a killed run keeps that
 //! run's files: [`partial::keep_aside`] moves them into `partial-<stamp>/` first.
 
+pub mod end;
 pub mod partial;
 pub mod readback;
 
@@ -46,7 +50,8 @@ const BLOCKS: usize = 4;
 const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 const FNV_PRIME: u64 = 0x0000_0100_0000_01b3;
 
-/// The first characters of the end-of-run marker line.
+/// The first characters of the end-of-run marker line that recordings made before the
+/// sidecar ([`end`]) carry as their last line; read back, never written.
 pub const END_MARKER: &str = "# end ";
 
 /// A CSV-friendly column name: `<prefix><name>_<unit>` with `.` as `_` and `/` as `_per_`,
@@ -158,8 +163,17 @@ enum ToWriter {
     End,
 }
 
-/// What the writer thread returns: the digest, or the first write error with the rows written.
-type WriterResult = Result<u64, std::io::Error>;
+/// What the writer thread returns: the rows it wrote, or the first write error with the rows
+/// written.
+type WriterResult = Result<Written, std::io::Error>;
+
+/// The rows a writer thread wrote: their count, the last `t_s` and the digest.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Written {
+    rows: u64,
+    last_t_s: f64,
+    digest: u64,
+}
 
 /// Writes a recording row by row; see the module doc.
 pub struct Recorder {
@@ -169,17 +183,24 @@ pub struct Recorder {
     to_writer: Option<SyncSender<ToWriter>>,
     empties: Receiver<Block>,
     writer: Option<JoinHandle<WriterResult>>,
+    /// The CSV's path, for its sidecar ([`end`]); none for an injected writer.
+    csv: Option<std::path::PathBuf>,
 }
 
 impl Recorder {
     /// Creates the file, writes the header and starts the writer thread.
+    /// A sidecar left from an earlier recording at `path` is removed first.
     pub fn create(path: &Path, plant: &Plant, opts: RecorderOptions) -> std::io::Result<Recorder> {
+        end::remove_stale(path)?;
         let file = File::create(path)?;
         let sync = file.try_clone().ok();
-        Recorder::start(Box::new(file), sync, plant, opts)
+        let mut r = Recorder::start(Box::new(file), sync, plant, opts)?;
+        r.csv = Some(path.to_path_buf());
+        Ok(r)
     }
 
-    /// Writes the recording to any writer (tests inject failing ones); no fsync at the end.
+    /// Writes the recording to any writer (tests inject failing ones); no fsync at the end, and
+    /// no sidecar: [`Recorder::finish`] returns the end record instead.
     pub fn with_writer(
         out: Box<dyn Write + Send>,
         plant: &Plant,
@@ -238,6 +259,7 @@ impl Recorder {
             to_writer: Some(to_writer),
             empties,
             writer: Some(writer),
+            csv: None,
         })
     }
 
@@ -349,8 +371,9 @@ impl Recorder {
         }
     }
 
-    /// Writes what is left and the end marker, flushes, syncs and closes; returns the digest.
-    pub fn finish(mut self) -> std::io::Result<u64> {
+    /// Writes what is left, flushes, syncs and closes, then writes the sidecar (a recording made
+    /// by [`Recorder::create`]); returns the end record.
+    pub fn finish(mut self) -> std::io::Result<end::End> {
         if let (Some(b), Some(tx)) = (self.current.take(), self.to_writer.as_ref()) {
             if b.rows > 0 && tx.send(ToWriter::Rows(b)).is_err() {
                 return Err(self.writer_error());
@@ -360,19 +383,32 @@ impl Recorder {
             }
         }
         self.to_writer = None;
-        match self.writer.take().map(|h| h.join()) {
-            Some(Ok(r)) => r,
-            Some(Err(_)) => Err(std::io::Error::other("the recorder thread panicked")),
-            None => Err(std::io::Error::other(
-                "the recording stopped after a write error",
-            )),
+        let w = match self.writer.take().map(|h| h.join()) {
+            Some(Ok(r)) => r?,
+            Some(Err(_)) => return Err(std::io::Error::other("the recorder thread panicked")),
+            None => {
+                return Err(std::io::Error::other(
+                    "the recording stopped after a write error",
+                ))
+            }
+        };
+        let file_name = |p: &Path| p.file_name().map(|n| n.to_string_lossy().into_owned());
+        let e = end::End {
+            recording: self.csv.as_deref().and_then(file_name).unwrap_or_default(),
+            rows: w.rows,
+            last_t_s: w.last_t_s.is_finite().then_some(w.last_t_s),
+            digest: format!("{:016x}", w.digest),
+        };
+        if let Some(csv) = &self.csv {
+            end::write(csv, &e)?;
         }
+        Ok(e)
     }
 }
 
 impl Drop for Recorder {
     /// A recorder dropped without [`Recorder::finish`] (a run that failed) still writes and
-    /// flushes every row it was given, but no end marker: the file reads back as truncated.
+    /// flushes every row it was given, but no sidecar: the file reads back as truncated.
     fn drop(&mut self) {
         if let (Some(b), Some(tx)) = (self.current.take(), self.to_writer.as_ref()) {
             if b.rows > 0 {
@@ -421,14 +457,10 @@ fn write_blocks(
             format!("{e} (the first {rows} rows are in the file)"),
         )
     };
-    let mut ended = false;
     while let Ok(msg) = full.recv() {
         let mut b = match msg {
             ToWriter::Rows(b) => b,
-            ToWriter::End => {
-                ended = true;
-                break;
-            }
+            ToWriter::End => break,
         };
         for i in 0..b.rows {
             let row = &b.f[i * width..(i + 1) * width];
@@ -495,21 +527,13 @@ fn write_blocks(
         // The loop may already be finishing; then the block is simply dropped.
         let _ = back.try_send(b);
     }
-    if ended {
-        l.clear();
-        let _ = write!(l, "{END_MARKER}rows={rows_written} last_t_s=");
-        if last_t_s.is_finite() {
-            l.push_str(fmt.format_finite(last_t_s));
-        } else {
-            l.push_str("none");
-        }
-        let _ = writeln!(l, " digest={digest:016x}");
-        out.write_all(l.as_bytes())
-            .map_err(|e| at_row(e, rows_flushed))?;
-    }
     out.flush().map_err(|e| at_row(e, rows_flushed))?;
     if let Some(f) = sync {
         f.sync_all().map_err(|e| at_row(e, rows_written))?;
     }
-    Ok(digest)
+    Ok(Written {
+        rows: rows_written,
+        last_t_s,
+        digest,
+    })
 }

@@ -325,7 +325,7 @@ impl Scoring {
         outcome: Outcome,
         wall_time_s: f64,
     ) -> Result<ControllerRun, RunError> {
-        let digest = self.rec.finish().map_err(|source| RunError::Recording {
+        let end = self.rec.finish().map_err(|source| RunError::Recording {
             path: self.path.display().to_string(),
             source,
         })?;
@@ -342,7 +342,7 @@ impl Scoring {
             metrics,
             true_error_metrics: self.true_y_index.map(|_| self.acc_true.finish()),
             wall_time_s,
-            digest: format!("{digest:016x}"),
+            digest: end.digest,
             recording: self.file_name,
             saturated_periods: self.saturated,
             invalid_samples: self.invalid,

@@ -3,8 +3,9 @@
 //! `partial-<stamp>/` of that folder.
 //!
 //! A folder holds a run that did not finish when one of its recordings (`recording-*.csv`) has no
-//! end marker ([`super::END_MARKER`], found by [`ends_complete`] in the file's last bytes), or it
-//! has recordings but no `summary.json` (a run killed between two controllers). The files moved
+//! end record ([`ends_complete`]: its sidecar, or for a recording made before the sidecar an end
+//! marker in the file's last bytes), or it has recordings but no `summary.json` (a run killed
+//! between two controllers). The files moved
 //! are those a run writes ([`is_run_file`]): the recordings (CSV and MCAP), `summary.json`,
 //! `report.html` and the figures (`*.svg`, `*.png`); anything else in the folder stays.
 
@@ -15,8 +16,12 @@ use std::path::{Path, PathBuf};
 /// Bytes read from a recording's end to find its end marker (the marker line is under 100).
 const TAIL_BYTES: u64 = 4096;
 
-/// Whether the recording at `path` ends with its end-marker line (only its last bytes are read).
+/// Whether the recording at `path` has its end record: a sidecar ([`super::end`]), or an
+/// end-marker line (recordings made before the sidecar; only the file's last bytes are read).
 pub fn ends_complete(path: &Path) -> std::io::Result<bool> {
+    if super::end::end_path(path).is_file() {
+        return Ok(true);
+    }
     let mut f = std::fs::File::open(path)?;
     let len = f.metadata()?.len();
     f.seek(SeekFrom::Start(len.saturating_sub(TAIL_BYTES)))?;
@@ -62,7 +67,7 @@ pub fn unfinished(dir: &Path) -> std::io::Result<Option<String>> {
     recordings.sort();
     for r in &recordings {
         if !ends_complete(&dir.join(r))? {
-            return Ok(Some(format!("{r} has no end marker")));
+            return Ok(Some(format!("{r} has no end record")));
         }
     }
     if !recordings.is_empty() && !dir.join("summary.json").is_file() {

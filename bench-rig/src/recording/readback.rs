@@ -1,28 +1,34 @@
 //! Reading a recording back to tell a complete run from one that was cut short.
 //!
-//! A recording that [`super::Recorder::finish`] closed ends with the marker line
-//! `# end rows=<n> last_t_s=<t> digest=<hex>`. [`check`] reads a file, checks that every complete
-//! data row has as many cells as the header and a numeric `t_s`, and reports either
-//! [`Ending::Complete`] (marker present, its row count and digest agree with the rows above it)
-//! or [`Ending::Truncated`] (no marker: a killed process or a failed disk), with the last row
-//! that made it and whether a partial line follows it.
+//! A recording that [`super::Recorder::finish`] closed has its end record in a sidecar
+//! ([`super::end`]: rows, last `t_s`, digest); one made before the sidecar ends with the marker
+//! line `# end rows=<n> last_t_s=<t> digest=<hex>` instead. [`check`] reads a file, checks that
+//! every complete data row has as many cells as the header and a numeric `t_s`, and reports
+//! either [`Ending::Complete`] (the sidecar or the marker agrees with the rows) or
+//! [`Ending::Truncated`] (neither: a killed process or a failed disk), with the last row that
+//! made it and whether a partial line follows it.
+//!
+//! Hand-written rather than read through the `csv` crate: it checks the file's bytes, line by
+//! line, against the digest the recorder took of those bytes, and a recording's cells are plain
+//! numbers and identifiers that are never quoted.
 
+use super::end::End;
 use super::{END_MARKER, FNV_OFFSET, FNV_PRIME};
 use std::path::Path;
 
 /// How a recording ends.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Ending {
-    /// The run finished: the marker is there and agrees with the rows.
+    /// The run finished: the sidecar (or the marker) is there and agrees with the rows.
     Complete {
         /// Data rows, as the marker says and the file has.
         rows: u64,
         /// `t_s` of the last data row \[s\] (None: no row).
         last_t_s: Option<f64>,
-        /// The marker's digest (16 hex digits), equal to the rows' FNV-1a.
+        /// The sidecar's (or the marker's) digest (16 hex digits), equal to the rows' FNV-1a.
         digest: String,
     },
-    /// No end marker: the recording stops after `rows` complete rows (the last at `last_t_s`);
+    /// No sidecar and no end marker: the recording stops after `rows` complete rows (the last at `last_t_s`);
     /// `partial_line` is a half-written row after them (ignored).
     Truncated {
         /// Complete data rows.
@@ -56,7 +62,7 @@ impl std::fmt::Display for Ending {
                 partial_line,
             } => write!(
                 f,
-                "truncated after row {rows} at {} (no end marker{})",
+                "truncated after row {rows} at {} (no end record{})",
                 t(last_t_s),
                 if *partial_line {
                     "; a partial row after it is ignored"
@@ -94,17 +100,29 @@ pub enum ReadbackError {
     },
 }
 
-/// Reads the recording at `path` and says how it ends; see the module doc.
+/// Reads the recording at `path` and its sidecar, and says how it ends; see the module doc.
 pub fn check(path: &Path) -> Result<Ending, ReadbackError> {
     let bytes = intake::read(path, intake::RECORDING).map_err(|source| ReadbackError::Io {
         path: path.display().to_string(),
         source,
     })?;
-    check_bytes(&bytes, &path.display().to_string())
+    let end = sidecar(path)?;
+    check_bytes(&bytes, &path.display().to_string(), end.as_ref())
 }
 
-/// [`check`] on bytes already read; `origin` names them in errors.
-pub fn check_bytes(bytes: &[u8], origin: &str) -> Result<Ending, ReadbackError> {
+/// The sidecar of the recording at `path` ([`super::end::read`]), a bad one as
+/// [`ReadbackError::Bad`] naming the sidecar.
+pub fn sidecar(path: &Path) -> Result<Option<End>, ReadbackError> {
+    super::end::read(path).map_err(|detail| ReadbackError::Bad {
+        path: super::end::end_path(path).display().to_string(),
+        line: 0,
+        detail,
+    })
+}
+
+/// [`check`] on bytes already read, with their end record if there is one; `origin` names them
+/// in errors.
+pub fn check_bytes(bytes: &[u8], origin: &str, end: Option<&End>) -> Result<Ending, ReadbackError> {
     let bad = |line: usize, detail: String| ReadbackError::Bad {
         path: origin.to_string(),
         line,
@@ -184,10 +202,30 @@ pub fn check_bytes(bytes: &[u8], origin: &str) -> Result<Ending, ReadbackError> 
         rows += 1;
         last_t_s = Some(t);
     }
-    Ok(Ending::Truncated {
+    let Some(e) = end else {
+        return Ok(Ending::Truncated {
+            rows,
+            last_t_s,
+            partial_line: !partial.is_empty(),
+        });
+    };
+    let digest = format!("{digest:016x}");
+    let last = text.lines().count() + 1;
+    if !partial.is_empty() || e.rows != rows || e.digest != digest {
+        return Err(bad(
+            last,
+            format!(
+                "the end record says {} rows with digest {}, the file has {rows} rows with digest {digest}{}",
+                e.rows,
+                e.digest,
+                if partial.is_empty() { "" } else { " and a partial line" }
+            ),
+        ));
+    }
+    Ok(Ending::Complete {
         rows,
         last_t_s,
-        partial_line: !partial.is_empty(),
+        digest,
     })
 }
 
@@ -212,7 +250,7 @@ mod tests {
             fnv(rows)
         );
         assert_eq!(
-            check_bytes(good.as_bytes(), "r").unwrap(),
+            check_bytes(good.as_bytes(), "r", None).unwrap(),
             Ending::Complete {
                 rows: 2,
                 last_t_s: Some(0.1),
@@ -220,18 +258,49 @@ mod tests {
             }
         );
         let tampered = good.replace("0.1,1", "0.1,2");
-        let e = check_bytes(tampered.as_bytes(), "r").unwrap_err();
+        let e = check_bytes(tampered.as_bytes(), "r", None).unwrap_err();
         assert!(e.to_string().contains("digest"), "{e}");
         let short = format!(
             "t_s,seq\n0,0\n# end rows=2 last_t_s=0.1 digest={}\n",
             fnv(rows)
         );
-        assert!(check_bytes(short.as_bytes(), "r").is_err());
+        assert!(check_bytes(short.as_bytes(), "r", None).is_err());
+    }
+
+    #[test]
+    fn a_recording_with_its_sidecar_is_complete_and_a_sidecar_that_disagrees_is_an_error() {
+        let rows = "0,0\n0.1,1\n";
+        let csv = format!("t_s,seq\n{rows}");
+        let end = End {
+            recording: "r.csv".into(),
+            rows: 2,
+            last_t_s: Some(0.1),
+            digest: fnv(rows),
+        };
+        assert_eq!(
+            check_bytes(csv.as_bytes(), "r", Some(&end)).unwrap(),
+            Ending::Complete {
+                rows: 2,
+                last_t_s: Some(0.1),
+                digest: fnv(rows)
+            }
+        );
+        // the instrument: without its sidecar the same bytes are a cut-short recording
+        assert!(matches!(
+            check_bytes(csv.as_bytes(), "r", None).unwrap(),
+            Ending::Truncated { rows: 2, .. }
+        ));
+        let tampered = csv.replace("0.1,1", "0.1,2");
+        let e = check_bytes(tampered.as_bytes(), "r", Some(&end)).unwrap_err();
+        assert!(e.to_string().contains("digest"), "{e}");
+        let cut = "t_s,seq\n0,0\n";
+        let e = check_bytes(cut.as_bytes(), "r", Some(&end)).unwrap_err();
+        assert!(e.to_string().contains("says 2 rows"), "{e}");
     }
 
     #[test]
     fn a_recording_without_marker_is_truncated_after_its_last_complete_row() {
-        let e = check_bytes(b"t_s,seq\n0,0\n0.1,1\n0.2,", "r").unwrap();
+        let e = check_bytes(b"t_s,seq\n0,0\n0.1,1\n0.2,", "r", None).unwrap();
         assert_eq!(
             e,
             Ending::Truncated {
@@ -242,7 +311,7 @@ mod tests {
         );
         assert_eq!(
             e.to_string(),
-            "truncated after row 2 at t=0.1 s (no end marker; a partial row after it is ignored)"
+            "truncated after row 2 at t=0.1 s (no end record; a partial row after it is ignored)"
         );
     }
 
@@ -252,11 +321,11 @@ mod tests {
         let marker = format!("# end rows=2 last_t_s=0.1 digest={}\n", fnv(rows));
         let good = format!("\u{feff}t_s,seq\n{rows}{marker}");
         assert!(matches!(
-            check_bytes(good.as_bytes(), "r").unwrap(),
+            check_bytes(good.as_bytes(), "r", None).unwrap(),
             Ending::Complete { rows: 2, .. }
         ));
         let moved = format!("t_s,seq\n0,0\n{marker}0.1,1\n");
-        let e = check_bytes(moved.as_bytes(), "rec.csv").unwrap_err();
+        let e = check_bytes(moved.as_bytes(), "rec.csv", None).unwrap_err();
         assert_eq!(
             e.to_string(),
             "rec.csv:3: an end marker in the middle: 1 lines follow it (a recording ends at its marker)"
@@ -265,7 +334,7 @@ mod tests {
 
     #[test]
     fn a_ragged_complete_row_is_an_error_naming_its_line() {
-        let e = check_bytes(b"t_s,seq\n0,0\n0.1\n", "rec.csv").unwrap_err();
+        let e = check_bytes(b"t_s,seq\n0,0\n0.1\n", "rec.csv", None).unwrap_err();
         assert_eq!(e.to_string(), "rec.csv:3: 1 cells, the header has 2");
     }
 }

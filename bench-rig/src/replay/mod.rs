@@ -203,7 +203,8 @@ pub fn replay(
     let shown = recording.display().to_string();
     let bytes = intake::read_with(recording, intake::RECORDING, progress)
         .map_err(|e| input(format!("{shown}: {e}")))?;
-    let rec = rows::read(&bytes, &shown)?;
+    let end = crate::recording::readback::sidecar(recording).map_err(|e| input(e.to_string()))?;
+    let rec = rows::read(&bytes, &shown, end.as_ref())?;
     if rec.t_s.is_empty() {
         return Err(input(format!("{shown}: no complete data row")));
     }

@@ -5,9 +5,10 @@
 //! the file, the line and the column; never a NaN that would show up as a divergence.
 //!
 //! Only complete lines count (a row cut in the middle by a killed process is left out, as
-//! [`readback`] does), the rows end at the end marker, and how the file ends is
-//! [`readback::check_bytes`]'s answer: complete, truncated, or damaged (a marker that
-//! disagrees with the rows, or lines after it: an error naming its line). A UTF-8 byte-order
+//! [`readback`] does), the rows end at an end marker (recordings made before the sidecar), and
+//! how the file ends is [`readback::check_bytes`]'s answer: complete, truncated, or damaged (a
+//! sidecar or marker that disagrees with the rows, or lines after a marker: an error naming
+//! its line). A UTF-8 byte-order
 //! mark before the header is skipped.
 
 use super::ReplayError;
@@ -27,7 +28,7 @@ pub struct Recorded {
     pub dyr_cm_per_s: Vec<f64>,
     /// `u_steps`, the command the run applied.
     pub u_steps: Vec<i64>,
-    /// Complete (the end marker agrees with the rows) or truncated (no marker).
+    /// Complete (the sidecar or end marker agrees with the rows) or truncated (neither).
     pub ending: Ending,
 }
 
@@ -36,8 +37,13 @@ pub const BOM: &[u8] = b"\xef\xbb\xbf";
 
 const NEEDED: [&str; 5] = ["t_s", "y_cm", "yr_cm", "dyr_cm_per_s", "u_steps"];
 
-/// Reads the recording's bytes; `origin` names it in errors (module doc).
-pub fn read(bytes: &[u8], origin: &str) -> Result<Recorded, ReplayError> {
+/// Reads the recording's bytes with its end record (the sidecar, if there is one); `origin`
+/// names it in errors (module doc).
+pub fn read(
+    bytes: &[u8],
+    origin: &str,
+    end: Option<&crate::recording::end::End>,
+) -> Result<Recorded, ReplayError> {
     let bytes = bytes.strip_prefix(BOM).unwrap_or(bytes);
     let complete = match bytes.iter().rposition(|&b| b == b'\n') {
         Some(i) => &bytes[..=i],
@@ -89,7 +95,7 @@ pub fn read(bytes: &[u8], origin: &str) -> Result<Recorded, ReplayError> {
         }
         push_row(&mut r, line, i + 2, header.len(), &idx, origin)?;
     }
-    r.ending = readback::check_bytes(bytes, origin).map_err(|e| match e {
+    r.ending = readback::check_bytes(bytes, origin, end).map_err(|e| match e {
         ReadbackError::Bad { line, detail, .. } => damaged(origin, line, detail),
         e => ReplayError::Input(e.to_string()),
     })?;
@@ -161,17 +167,17 @@ mod tests {
     #[test]
     fn nan_as_the_recorder_writes_it_is_a_reading_and_text_is_an_error_naming_line_and_column() {
         let ok = format!("{HEAD}0,0,33,0,NaN,100,ok\n0.1,1,33,0,33.1,101,ok\n");
-        let r = read(ok.as_bytes(), "rec.csv").unwrap();
+        let r = read(ok.as_bytes(), "rec.csv", None).unwrap();
         assert!(r.y_cm[0].is_nan() && r.y_cm[1] == 33.1);
         assert_eq!(r.u_steps, vec![100, 101]);
         let bad = ok.replace("33.1", "abc");
-        let e = read(bad.as_bytes(), "rec.csv").unwrap_err();
+        let e = read(bad.as_bytes(), "rec.csv", None).unwrap_err();
         assert_eq!(
             e.to_string(),
             "rec.csv:3: column `y_cm`: `abc` is not a number"
         );
         let bad = ok.replace("101", "101.5");
-        let e = read(bad.as_bytes(), "rec.csv").unwrap_err();
+        let e = read(bad.as_bytes(), "rec.csv", None).unwrap_err();
         assert_eq!(
             e.to_string(),
             "rec.csv:3: column `u_steps`: `101.5` is not a whole number of steps"
@@ -180,10 +186,10 @@ mod tests {
 
     #[test]
     fn a_ragged_row_a_bom_and_a_cut_last_row() {
-        let e = read(format!("{HEAD}0,0,33,0\n").as_bytes(), "rec.csv").unwrap_err();
+        let e = read(format!("{HEAD}0,0,33,0\n").as_bytes(), "rec.csv", None).unwrap_err();
         assert_eq!(e.to_string(), "rec.csv:2: 4 cells, the header has 7");
         let text = format!("\u{feff}{HEAD}0,0,33,0,33,100,ok\n0.1,1,33");
-        let r = read(text.as_bytes(), "rec.csv").unwrap();
+        let r = read(text.as_bytes(), "rec.csv", None).unwrap();
         assert_eq!(r.t_s, vec![0.0]);
         assert!(matches!(
             r.ending,

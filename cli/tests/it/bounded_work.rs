@@ -206,7 +206,7 @@ fn a_long_recording_read_by_replay_or_diagnose_prints_progress_lines_on_stderr()
     let (code, _, err) = tidebench(&["replay", rec.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     assert!(!err.contains("reading "), "{err}");
-    // comment lines after its end marker make the same recording 2.5 progress steps long; the
+    // comment lines after its rows make the same recording 2.5 progress steps long; the
     // strict reader (replay::rows) reads it all, with progress, then refuses it as damaged
     let step = intake::PROGRESS_EVERY_BYTES as usize;
     let mut f = std::fs::OpenOptions::new().append(true).open(&rec).unwrap();
@@ -219,7 +219,7 @@ fn a_long_recording_read_by_replay_or_diagnose_prints_progress_lines_on_stderr()
     let total_mib = std::fs::metadata(&rec).unwrap().len() as f64 / (1u64 << 20) as f64;
     let (code, _, err) = tidebench(&["replay", rec.to_str().unwrap()]);
     assert_eq!(code, 2, "the padded recording is refused once read: {err}");
-    assert!(err.contains("an end marker in the middle"), "{err}");
+    assert!(err.contains("1 cells, the header has"), "{err}");
     let shown = rec.display();
     for want in [
         format!("reading {shown}: 32 of {total_mib:.0} MiB"),

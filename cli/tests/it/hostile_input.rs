@@ -318,7 +318,7 @@ fn hostile_recording_csvs_get_an_error_never_a_panic_or_a_huge_allocation() {
         let text = String::from_utf8_lossy(input);
         // The report reader, and the replay's strict reader (with the end-marker check).
         let ok = reports::columns::Columns::parse(&text, "fuzzed.csv").is_ok();
-        let _ = bench_rig::replay::rows::read(input, "fuzzed.csv");
+        let _ = bench_rig::replay::rows::read(input, "fuzzed.csv", None);
         // The diagnosis reader, with a time column and without.
         for spec in [
             "t=t_s[s],u=u_steps[steps],y=y_cm[cm]",

@@ -83,7 +83,10 @@ fn a_sigkilled_run_reads_back_to_its_last_flush_and_says_truncated() {
     // Every complete row parses and the rows are the periods 0, 1, ... without a hole.
     let text = std::fs::read_to_string(&rec).unwrap();
     let complete = &text[..text.rfind('\n').unwrap() + 1];
-    assert!(!complete.contains("# end"), "no end marker after a kill");
+    assert!(
+        !bench_rig::recording::end::end_path(&rec).exists(),
+        "no end record after a kill"
+    );
     let r = data_rows(complete);
     assert_eq!(r.len() as u64, rows);
     for (i, row) in r.iter().enumerate() {
@@ -95,7 +98,7 @@ fn a_sigkilled_run_reads_back_to_its_last_flush_and_says_truncated() {
 }
 
 #[test]
-fn a_finished_run_ends_with_the_marker_and_its_digest_matches_the_summary() {
+fn a_finished_run_has_its_end_record_and_its_digest_matches_the_summary() {
     let dir = tmp("complete-run");
     let sc = pi_scenario(&dir, 300.0);
     let out = dir.join("out");
@@ -189,7 +192,7 @@ fn a_write_error_stops_the_recording_cleanly_with_the_error_and_keeps_what_was_w
     drop(rec); // no panic, no hang
     let bytes = kept.lock().unwrap().clone();
     assert_eq!(bytes.len(), 20_000);
-    let ending = readback::check_bytes(&bytes, "full-disk").unwrap();
+    let ending = readback::check_bytes(&bytes, "full-disk", None).unwrap();
     let Ending::Truncated { rows, .. } = ending else {
         panic!("{ending}");
     };
@@ -242,8 +245,8 @@ fn flushes_come_at_the_configured_row_interval() {
         21,
         "the last 5 rows wait for the next flush"
     );
-    rec.finish().unwrap();
-    let ending = readback::check_bytes(&kept.lock().unwrap(), "x").unwrap();
+    let end = rec.finish().unwrap();
+    let ending = readback::check_bytes(&kept.lock().unwrap(), "x", Some(&end)).unwrap();
     assert!(
         matches!(ending, Ending::Complete { rows: 25, .. }),
         "{ending}"

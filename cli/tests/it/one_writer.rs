@@ -54,7 +54,7 @@ fn a_second_run_into_a_folder_in_use_is_refused_with_exit_2_and_the_first_record
         "{err}"
     );
     assert!(first_status.success(), "the first run: {first_status:?}");
-    // The first run's recording is whole: one end marker, agreeing with its rows and summary.
+    // The first run's recording is whole: its end record agrees with its rows and summary.
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let ending = readback::check(&out.join(RECORDING)).unwrap();
@@ -115,7 +115,7 @@ fn a_sigkilled_runs_folder_reused_keeps_its_partial_recording_aside_and_its_lock
     let aside = partial_folder(&out);
     assert!(
         err.contains(&format!(
-            "{} held a run that did not finish ({RECORDING} has no end marker): moved its 1 files to {}/",
+            "{} held a run that did not finish ({RECORDING} has no end record): moved its 1 files to {}/",
             out.display(),
             aside.display()
         )),

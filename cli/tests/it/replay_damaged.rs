@@ -57,8 +57,15 @@ fn a_non_numeric_cell_a_ragged_row_or_a_misplaced_end_marker_is_refused_with_exi
     let y = header.iter().position(|h| *h == "y_cm").unwrap();
     let u = header.iter().position(|h| *h == "u_steps").unwrap();
     let lines: Vec<&str> = good.split_inclusive('\n').collect();
-    let marker = lines.last().unwrap().to_string();
-    assert!(marker.starts_with("# end rows=3000"), "{marker}");
+    // The end record is in the sidecar; a recording made before the sidecar ended with this
+    // marker line, which is still read back.
+    let end = bench_rig::recording::end::read(&rec).unwrap().unwrap();
+    assert_eq!(end.rows, 3000);
+    assert!(
+        !good.contains("# end"),
+        "the CSV holds header and rows only"
+    );
+    let marker = format!("# end rows=3000 last_t_s=300 digest={}\n", end.digest);
     let shown = rec.display().to_string();
     let cases: Vec<(&str, String, String)> = vec![
         (
@@ -86,9 +93,9 @@ fn a_non_numeric_cell_a_ragged_row_or_a_misplaced_end_marker_is_refused_with_exi
             format!("{shown}:1002: damaged recording: an end marker in the middle: 2000 lines follow it"),
         ),
         (
-            "end marker after rows removed",
-            [&lines[..1001].concat(), marker.as_str()].concat(),
-            format!("{shown}:1002: damaged recording: end marker says 3000 rows, the file has 1000"),
+            "rows removed under the sidecar",
+            lines[..1001].concat(),
+            format!("{shown}:1002: damaged recording: the end record says 3000 rows with digest"),
         ),
     ];
     for (what, text, expected) in cases {
@@ -118,7 +125,11 @@ fn a_recording_cut_short_is_truncated_with_exit_1_not_reproduced_and_replays_fro
     let (_, rec) = finished_run(&dir);
     let good = std::fs::read(&rec).unwrap();
     let summary = rec.with_file_name("summary.json");
-    // Cut in the middle of row 1235 (line 1236): 1234 complete rows, a partial one, no marker.
+    // Cut in the middle of row 1235 (line 1236): 1234 complete rows, a partial one, and no
+    // end record (a run killed there writes no sidecar).
+    let sidecar = bench_rig::recording::end::end_path(&rec);
+    let end = std::fs::read(&sidecar).unwrap();
+    std::fs::remove_file(&sidecar).unwrap();
     let text = String::from_utf8(good.clone()).unwrap();
     let at: usize = text
         .split_inclusive('\n')
@@ -140,13 +151,14 @@ fn a_recording_cut_short_is_truncated_with_exit_1_not_reproduced_and_replays_fro
     let (code, stdout, err) = replay(&[rec.to_str().unwrap()]);
     assert_eq!(code, 1, "{stdout}{err}");
     assert!(
-        err.contains("the 1234 recorded commands match") && err.contains("(no end marker)"),
+        err.contains("the 1234 recorded commands match") && err.contains("(no end record)"),
         "{err}"
     );
     // Without the summary, the MCAP beside the recording (the scenario and model attached to
     // it) is the source: the complete recording reproduces, the cut one is truncated.
     std::fs::remove_file(&summary).unwrap();
     std::fs::write(&rec, &good).unwrap();
+    std::fs::write(&sidecar, &end).unwrap();
     let (code, stdout, err) = replay(&[rec.to_str().unwrap()]);
     assert_eq!(code, 0, "{stdout}{err}");
     assert!(
@@ -158,6 +170,7 @@ fn a_recording_cut_short_is_truncated_with_exit_1_not_reproduced_and_replays_fro
         "{err}"
     );
     std::fs::write(&rec, &good[..at]).unwrap();
+    std::fs::remove_file(&sidecar).unwrap();
     let (code, stdout, err) = replay(&[rec.to_str().unwrap()]);
     assert_eq!(code, 1, "{stdout}{err}");
     assert!(stdout.contains("\"outcome\": \"truncated\""), "{stdout}");

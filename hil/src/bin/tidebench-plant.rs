@@ -880,7 +880,7 @@ fn run() -> Result<ExitCode> {
     }
     if let Some(r) = sink.recorder.take() {
         match r.finish() {
-            Ok(d) => stats["plant_recording_digest"] = format!("{d:016x}").into(),
+            Ok(end) => stats["plant_recording_digest"] = end.digest.into(),
             Err(e) => eprintln!("tidebench-plant: error: plant recording: {e}"),
         }
     }

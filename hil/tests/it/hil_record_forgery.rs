@@ -75,7 +75,8 @@ fn recording(out: &Path, c: &serde_json::Value) -> (Vec<u8>, usize, bool) {
     let bytes = std::fs::read(out.join(c["recording"].as_str().unwrap())).unwrap();
     let text = String::from_utf8_lossy(&bytes);
     let rows = text.lines().skip(1).filter(|l| !l.starts_with('#')).count();
-    let end = text.lines().any(|l| l.starts_with("# end"));
+    let end = bench_rig::recording::readback::check(&out.join(c["recording"].as_str().unwrap()))
+        .is_ok_and(|e| matches!(e, bench_rig::recording::readback::Ending::Complete { .. }));
     (bytes, rows, end)
 }
 
@@ -184,7 +185,7 @@ fn a_forged_end_frame_does_not_end_the_run() {
         rows, periods,
         "the recording was cut: {rows} of {periods} rows"
     );
-    assert!(end, "the recording has no end marker");
+    assert!(end, "the recording has no end record");
     assert_eq!(c["outcome"]["status"], "completed", "{c}");
     assert!(
         c["link"]["forged"].is_null(),
