@@ -28,6 +28,7 @@ pub mod conceal;
 pub mod design;
 pub mod faults;
 pub mod faults_table;
+pub mod foxglove;
 pub mod identify;
 pub mod laws;
 pub mod mcaps;

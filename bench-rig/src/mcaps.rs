@@ -3,23 +3,36 @@
 
 use crate::scenario::Scenario;
 use crate::summary::Summary;
+use reports::columns::Columns;
 use std::path::Path;
 
-/// Writes `recording-<controller>.mcap` beside each CSV recording: one channel per signal with
-/// its unit, the scenario and model files as attachments, the verdicts and outcome as metadata
+/// Reads every controller's CSV recording once, in the summary's order (for the MCAPs and the
+/// figures both).
+pub fn read_recordings(summary: &Summary, out_dir: &Path) -> Result<Vec<Columns>, String> {
+    summary
+        .controllers
+        .iter()
+        .map(|c| Columns::read(&out_dir.join(&c.run.recording)).map_err(|e| e.to_string()))
+        .collect()
+}
+
+/// Writes `recording-<controller>.mcap` beside each CSV recording (`recordings`: the CSVs as
+/// read by [`read_recordings`]): one message per control period with every signal and
+/// `health`, the scenario and model files as attachments, the verdicts and outcome as metadata
 /// (with the scenario file's path and the model's digest, from which a replay rebuilds the run
-/// when its summary.json is gone).
+/// when its summary.json is gone); and `foxglove-layout.json` ([`crate::foxglove`]) that plots
+/// them.
 pub fn write(
     sc: &Scenario,
     summary: &Summary,
     out_dir: &Path,
+    recordings: &[Columns],
 ) -> Result<Vec<(String, reports::mcap_file::McapStats)>, String> {
     use reports::mcap_file::{write_mcap, McapExtras};
     use std::collections::BTreeMap;
     let mut out = Vec::new();
-    for c in &summary.controllers {
+    for (c, cols) in summary.controllers.iter().zip(recordings) {
         let csv = out_dir.join(&c.run.recording);
-        let cols = reports::columns::Columns::read(&csv).map_err(|e| e.to_string())?;
         let mut verdicts = BTreeMap::new();
         for v in &c.verdicts {
             verdicts.insert(
@@ -65,8 +78,14 @@ pub fn write(
             metadata: vec![("verdicts".into(), verdicts), ("run".into(), run)],
         };
         let path = csv.with_extension("mcap");
-        let stats = write_mcap(&path, &cols, &extras).map_err(|e| e.to_string())?;
+        let stats = write_mcap(&path, cols, &extras).map_err(|e| e.to_string())?;
         out.push((c.run.name.clone(), stats));
     }
+    crate::foxglove::write(summary, out_dir).map_err(|e| {
+        format!(
+            "{}: {e}",
+            out_dir.join(crate::foxglove::LAYOUT_FILE).display()
+        )
+    })?;
     Ok(out)
 }

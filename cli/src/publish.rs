@@ -19,9 +19,18 @@ pub fn publish(
 ) -> Result<(), CliError> {
     let report_err = |e: String| CliError::Run(format!("report: {e}"));
     let plant = summary::plant_for(sc, fidelity).map_err(|e| report_err(e.to_string()))?;
-    let report =
-        bench_rig::report::write(sc, &plant, s, dir).map_err(|e| report_err(e.to_string()))?;
-    let mcaps = bench_rig::mcaps::write(sc, s, dir).map_err(report_err)?;
+    let recordings = bench_rig::mcaps::read_recordings(s, dir).map_err(report_err)?;
+    // The MCAPs on a second thread while the figures are drawn: two cores, two jobs.
+    let (report, mcaps) = std::thread::scope(|scope| {
+        let mcaps = scope.spawn(|| bench_rig::mcaps::write(sc, s, dir, &recordings));
+        let report = bench_rig::report::write(sc, &plant, s, dir);
+        let mcaps = mcaps
+            .join()
+            .unwrap_or_else(|_| Err("the MCAP writer panicked".into()));
+        (report, mcaps)
+    });
+    let report = report.map_err(|e| report_err(e.to_string()))?;
+    let mcaps = mcaps.map_err(report_err)?;
     for (name, st) in &mcaps {
         if st.non_finite > 0 || st.dropped_rows > 0 {
             println!(

@@ -9,7 +9,7 @@ with open(sys.argv[1], "rb") as f:
     reader = make_reader(f)
     summary = reader.get_summary()
     channels = summary.channels
-    units = {c.metadata.get("unit") for c in channels.values()}
+    units = {v for c in channels.values() for k, v in c.metadata.items() if k.startswith("unit.")}
     messages = sum(1 for _ in reader.iter_messages())
     attachments = sorted(a.name for a in reader.iter_attachments())
 print(f"channels {len(channels)}")

@@ -1,5 +1,6 @@
-//! Reads a recording CSV back as named columns of numbers (non-numeric cells become NaN).
-//! Lines starting with `#` (the recorder's end-of-run marker) are not data and are skipped.
+//! Reads a recording CSV back as named columns of numbers (non-numeric cells become NaN, and a
+//! column with text keeps its cells' text too). Lines starting with `#` (the end marker of
+//! recordings made before the sidecar) are not data and are skipped.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -12,7 +13,23 @@ pub struct Columns {
     /// One vector per column (same order as `names`), one value per data row; NaN for a cell
     /// that is not a number.
     pub data: Vec<Vec<f64>>,
+    /// For a column with a cell that is not a number (`health`, a flags column), every cell's
+    /// text; `None` for an all-numeric column.
+    pub text: Vec<Option<Vec<String>>>,
     index: HashMap<String, usize>,
+}
+
+/// Appends one cell: its number (NaN for text), and its text once the column has had a cell
+/// that is not a number (the column's earlier cells written out then).
+fn push_cell(nums: &mut Vec<f64>, text: &mut Option<Vec<String>>, cell: &str) {
+    let v = cell.parse::<f64>().ok();
+    if v.is_none() && text.is_none() {
+        *text = Some(nums.iter().map(|x| x.to_string()).collect());
+    }
+    if let Some(t) = text {
+        t.push(cell.to_string());
+    }
+    nums.push(v.unwrap_or(f64::NAN));
 }
 
 /// Why a recording could not be read.
@@ -48,29 +65,47 @@ pub enum ColumnsError {
 }
 
 impl Columns {
-    /// Parses CSV text (comma separated, one header line).
+    /// Parses CSV text (comma separated, one header line; RFC 4180 quoting, through the `csv`
+    /// crate).
     pub fn parse(text: &str, origin: &str) -> Result<Columns, ColumnsError> {
-        let mut lines = text.lines();
-        let header = lines.next().ok_or_else(|| ColumnsError::Empty {
-            path: origin.into(),
-        })?;
-        let names: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
+        let mut r = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .comment(Some(b'#'))
+            .flexible(true)
+            .from_reader(text.as_bytes());
+        let names: Vec<String> = match r.headers() {
+            Ok(h) if !(h.is_empty() || h.len() == 1 && h[0].trim().is_empty()) => {
+                h.iter().map(|s| s.trim().to_string()).collect()
+            }
+            _ => {
+                return Err(ColumnsError::Empty {
+                    path: origin.into(),
+                })
+            }
+        };
         let mut data = vec![Vec::new(); names.len()];
-        for (i, line) in lines.enumerate() {
-            if line.trim().is_empty() || line.starts_with('#') {
+        let mut text_cells: Vec<Option<Vec<String>>> = vec![None; names.len()];
+        let mut rec = csv::StringRecord::new();
+        loop {
+            match r.read_record(&mut rec) {
+                Ok(false) => break,
+                Ok(true) => {}
+                // not UTF-8 or an I/O error: what was read is kept, as a truncated file would be
+                Err(_) => break,
+            }
+            if rec.len() == 1 && rec[0].trim().is_empty() {
                 continue;
             }
-            let cells: Vec<&str> = line.split(',').collect();
-            if cells.len() != names.len() {
+            if rec.len() != names.len() {
                 return Err(ColumnsError::Ragged {
                     path: origin.into(),
-                    line: i + 2,
-                    found: cells.len(),
+                    line: rec.position().map(|p| p.line() as usize).unwrap_or(0),
+                    found: rec.len(),
                     expected: names.len(),
                 });
             }
-            for (c, v) in data.iter_mut().zip(cells) {
-                c.push(v.trim().parse::<f64>().unwrap_or(f64::NAN));
+            for (c, cell) in rec.iter().enumerate() {
+                push_cell(&mut data[c], &mut text_cells[c], cell.trim());
             }
         }
         let index = names
@@ -78,7 +113,12 @@ impl Columns {
             .enumerate()
             .map(|(i, n)| (n.clone(), i))
             .collect();
-        Ok(Columns { names, data, index })
+        Ok(Columns {
+            names,
+            data,
+            text: text_cells,
+            index,
+        })
     }
 
     /// Reads a CSV file of at most [`intake::RECORDING`] bytes.
@@ -106,6 +146,11 @@ impl Columns {
         self.index.get(name).map(|&i| self.data[i].as_slice())
     }
 
+    /// The text of the column called `name`, if it has a cell that is not a number.
+    pub fn text(&self, name: &str) -> Option<&[String]> {
+        self.index.get(name).and_then(|&i| self.text[i].as_deref())
+    }
+
     /// Number of rows.
     pub fn rows(&self) -> usize {
         self.data.first().map(|c| c.len()).unwrap_or(0)
@@ -122,7 +167,14 @@ mod tests {
         assert_eq!(c.rows(), 2);
         assert_eq!(c.get("y_cm").unwrap(), &[1.5, 2.5]);
         assert!(c.get("health").unwrap()[0].is_nan());
+        assert_eq!(c.text("health").unwrap(), &["ok", "ok"]);
+        assert!(
+            c.text("y_cm").is_none(),
+            "an all-numeric column keeps no text"
+        );
         assert!(c.get("nope").is_none());
+        let late = Columns::parse("t_s,health\n0,1\n0.1,non_finite:y\n", "x").unwrap();
+        assert_eq!(late.text("health").unwrap(), &["1", "non_finite:y"]);
     }
 
     #[test]

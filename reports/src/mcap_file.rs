@@ -1,8 +1,9 @@
-//! A recording as MCAP, for Foxglove and other MCAP viewers: every numeric column on its own
-//! channel `/tidebench/<controller>/<column>` (JSON messages `{"value": v}`, the unit in the
-//! channel metadata and the schema's description), log time = the row's time, the scenario and
-//! model files as attachments, the verdicts as metadata. Values that are not finite are written
-//! as `{"value": null}` and counted.
+//! A recording as MCAP, for Foxglove and other MCAP viewers: one message per control period on
+//! the channel `/tidebench/<controller>/period`, a JSON object with every column of the
+//! recording (`{"t_s": .., "y_cm": .., ..., "health": "ok"}`; the units in the schema's
+//! descriptions and the channel metadata `unit.<column>`), log time = the period's time; the
+//! scenario and model files as attachments, the verdicts as metadata. Numbers that are not
+//! finite are written as null and counted.
 
 use crate::columns::Columns;
 use std::borrow::Cow;
@@ -25,9 +26,9 @@ pub struct McapExtras {
 /// What was written.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct McapStats {
-    /// Channels written: one per column besides the time column and the all-text ones.
+    /// Channels written: one, `<prefix>/period`.
     pub channels: usize,
-    /// Messages written over all channels (one per placed row and channel).
+    /// Messages written: one per placed row (control period), carrying every column.
     pub messages: u64,
     /// Values that were not finite (written as null).
     pub non_finite: u64,
@@ -64,7 +65,38 @@ pub fn unit_of(column: &str) -> &'static str {
         .unwrap_or("1")
 }
 
-/// Writes `cols` as MCAP at `path`.
+/// The topic of a recording's one channel: `<prefix>/period`.
+pub fn period_topic(prefix: &str) -> String {
+    format!("{prefix}/period")
+}
+
+/// The JSON schema of one period's message: every column a property, numbers (null when not
+/// finite) with their unit, text columns (`health`) as strings. Foxglove plots a property by
+/// its path, `<topic>.<column>`.
+fn period_schema(cols: &Columns) -> serde_json::Value {
+    let props: serde_json::Map<String, serde_json::Value> = cols
+        .names
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let p = if cols.text[i].is_some() {
+                serde_json::json!({ "type": "string" })
+            } else {
+                let unit = unit_of(name);
+                serde_json::json!({ "type": ["number", "null"], "description": format!("{name} [{unit}]") })
+            };
+            (name.clone(), p)
+        })
+        .collect();
+    serde_json::json!({
+        "type": "object",
+        "title": "tidebench.Period",
+        "description": "one control period of a tidebench run: every signal of the recording",
+        "properties": props
+    })
+}
+
+/// Writes `cols` as MCAP at `path`: one message per row on `<prefix>/period`.
 pub fn write_mcap(
     path: &Path,
     cols: &Columns,
@@ -79,73 +111,43 @@ pub fn write_mcap(
     let t = cols
         .get(&extras.time_column)
         .ok_or_else(|| err(format!("no time column `{}`", extras.time_column)))?;
-    let mut channels = Vec::new();
-    for (i, name) in cols.names.iter().enumerate() {
-        if *name == extras.time_column || cols.data[i].iter().all(|v| v.is_nan()) {
-            continue; // the time axis itself, and text columns such as `health`
-        }
-        let unit = unit_of(name);
-        let schema = serde_json::json!({
-            "type": "object",
-            "title": name,
-            "description": format!("{name} [{unit}]"),
-            "properties": { "value": { "type": ["number", "null"], "description": unit } }
-        });
-        let sid = w
-            .add_schema(
-                &format!("tidebench.{name}"),
-                "jsonschema",
-                schema.to_string().as_bytes(),
-            )
-            .map_err(|e| err(e.to_string()))?;
-        let mut meta = BTreeMap::new();
-        meta.insert("unit".to_string(), unit.to_string());
-        meta.insert("column".to_string(), name.clone());
-        let cid = w
-            .add_channel(
-                sid,
-                &format!("{}/{name}", extras.topic_prefix),
-                "json",
-                &meta,
-            )
-            .map_err(|e| err(e.to_string()))?;
-        channels.push((cid, i));
+    let sid = w
+        .add_schema(
+            "tidebench.Period",
+            "jsonschema",
+            period_schema(cols).to_string().as_bytes(),
+        )
+        .map_err(|e| err(e.to_string()))?;
+    let mut meta = BTreeMap::new();
+    for name in &cols.names {
+        meta.insert(format!("unit.{name}"), unit_of(name).to_string());
     }
+    let cid = w
+        .add_channel(sid, &period_topic(&extras.topic_prefix), "json", &meta)
+        .map_err(|e| err(e.to_string()))?;
     let mut stats = McapStats {
-        channels: channels.len(),
+        channels: 1,
         messages: 0,
         non_finite: 0,
         dropped_rows: 0,
     };
-    let mut buf = ryu::Buffer::new();
-    let mut msg = String::with_capacity(64);
+    let mut msg = String::with_capacity(64 * cols.names.len());
     for (row, ts) in t.iter().enumerate() {
         if !ts.is_finite() || *ts < 0.0 {
             stats.dropped_rows += 1;
             continue;
         }
+        stats.non_finite += period_message(&mut msg, cols, row);
         let log_time = (ts * 1e9).round() as u64;
-        for (cid, col) in &channels {
-            let v = cols.data[*col][row];
-            msg.clear();
-            msg.push_str("{\"value\":");
-            if v.is_finite() {
-                msg.push_str(buf.format_finite(v));
-            } else {
-                msg.push_str("null");
-                stats.non_finite += 1;
-            }
-            msg.push('}');
-            let header = mcap::records::MessageHeader {
-                channel_id: *cid,
-                sequence: row as u32,
-                log_time,
-                publish_time: log_time,
-            };
-            w.write_to_known_channel(&header, msg.as_bytes())
-                .map_err(|e| err(e.to_string()))?;
-            stats.messages += 1;
-        }
+        let header = mcap::records::MessageHeader {
+            channel_id: cid,
+            sequence: row as u32,
+            log_time,
+            publish_time: log_time,
+        };
+        w.write_to_known_channel(&header, msg.as_bytes())
+            .map_err(|e| err(e.to_string()))?;
+        stats.messages += 1;
     }
     for (name, media_type, data) in &extras.attachments {
         w.attach(&mcap::Attachment {
@@ -166,6 +168,41 @@ pub fn write_mcap(
     }
     w.finish().map_err(|e| err(e.to_string()))?;
     Ok(stats)
+}
+
+/// Row `row` of `cols` as one JSON object into `msg`; returns how many of its numbers were not
+/// finite (written as null). Column names are the recorder's (letters, digits, `_`): no escaping
+/// needed; text cells go through serde_json.
+fn period_message(msg: &mut String, cols: &Columns, row: usize) -> u64 {
+    let mut buf = ryu::Buffer::new();
+    let mut non_finite = 0;
+    msg.clear();
+    msg.push('{');
+    for (i, name) in cols.names.iter().enumerate() {
+        if i > 0 {
+            msg.push(',');
+        }
+        msg.push('"');
+        msg.push_str(name);
+        msg.push_str("\":");
+        match &cols.text[i] {
+            Some(text) => {
+                let cell = serde_json::Value::String(text[row].clone());
+                msg.push_str(&cell.to_string());
+            }
+            None => {
+                let v = cols.data[i][row];
+                if v.is_finite() {
+                    msg.push_str(buf.format_finite(v));
+                } else {
+                    msg.push_str("null");
+                    non_finite += 1;
+                }
+            }
+        }
+    }
+    msg.push('}');
+    non_finite
 }
 
 /// What an MCAP file carries besides its messages: its attachments (name, bytes) and its
@@ -258,29 +295,30 @@ mod tests {
         assert_eq!(
             stats,
             McapStats {
-                channels: 2,
-                messages: 6,
+                channels: 1,
+                messages: 3,
                 non_finite: 1,
                 dropped_rows: 0
             }
         );
         let bytes = std::fs::read(&path).unwrap();
-        let mut topics = std::collections::BTreeSet::new();
-        let mut n = 0;
+        let mut got = Vec::new();
         for m in mcap::MessageStream::new(&bytes).unwrap() {
             let m = m.unwrap();
-            topics.insert(m.channel.topic.clone());
+            assert_eq!(m.channel.topic, "/tidebench/test/period");
             assert_eq!(
-                m.channel.metadata.get("unit").map(|s| s.as_str()),
-                Some(unit_of(&m.channel.topic))
+                m.channel.metadata.get("unit.y_cm").map(|s| s.as_str()),
+                Some("cm")
             );
-            n += 1;
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            got.push(v);
         }
-        assert_eq!(n, 6);
-        assert_eq!(
-            topics.into_iter().collect::<Vec<_>>(),
-            vec!["/tidebench/test/u_steps", "/tidebench/test/y_cm"]
-        );
+        assert_eq!(got.len(), 3);
+        assert_eq!(got[0]["y_cm"], 1.5);
+        assert_eq!(got[1]["y_cm"], serde_json::Value::Null);
+        assert_eq!(got[2]["u_steps"], 12.0);
+        assert_eq!(got[2]["health"], "ok");
+        assert_eq!(got[2]["t_s"], 0.2);
         let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
         assert_eq!(summary.attachment_indexes.len(), 1);
         assert_eq!(summary.metadata_indexes.len(), 1);

@@ -42,6 +42,7 @@ pub fn is_run_file(name: &str) -> bool {
     name.starts_with("recording-")
         || name == "summary.json"
         || name == "report.html"
+        || name == crate::foxglove::LAYOUT_FILE
         || name.ends_with(".svg")
         || name.ends_with(".png")
 }

@@ -14,7 +14,8 @@ fn mcap_recording_reads_back_with_every_channel_and_attachment() {
     sc.file.comparisons.clear();
     let out = std::env::temp_dir().join(format!("tidebench-mcap-{}", std::process::id()));
     let summary = run_scenario(&sc, &out, None).unwrap();
-    let written = bench_rig::mcaps::write(&sc, &summary, &out).unwrap();
+    let recordings = bench_rig::mcaps::read_recordings(&summary, &out).unwrap();
+    let written = bench_rig::mcaps::write(&sc, &summary, &out, &recordings).unwrap();
     let (_, stats) = &written[0];
     let csv = out.join(&summary.controllers[0].run.recording);
     let header = std::fs::read_to_string(&csv)
@@ -23,27 +24,49 @@ fn mcap_recording_reads_back_with_every_channel_and_attachment() {
         .next()
         .unwrap()
         .to_string();
-    // Every numeric column but the time axis (and the text column `health`) is a channel.
-    let expected: Vec<String> = header
-        .split(',')
-        .filter(|c| *c != "t_s" && *c != "health")
-        .map(|c| c.to_string())
-        .collect();
-    assert_eq!(stats.channels, expected.len());
-    assert_eq!(stats.messages, 14_400 * expected.len() as u64);
+    // One channel, one message per control period carrying every column, `health` included.
+    let expected: Vec<&str> = header.split(',').collect();
+    assert!(expected.contains(&"health"));
+    assert_eq!(stats.channels, 1);
+    assert_eq!(stats.messages, 14_400);
     assert_eq!(stats.dropped_rows, 0);
     let bytes = std::fs::read(csv.with_extension("mcap")).unwrap();
     let summary_rec = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let topics: std::collections::BTreeSet<String> = summary_rec
+    let topics: Vec<String> = summary_rec
         .channels
         .values()
         .map(|c| c.topic.clone())
         .collect();
-    for col in &expected {
-        assert!(
-            topics.contains(&format!("/tidebench/i-pi-rule/{col}")),
-            "no channel for {col}"
+    assert_eq!(topics, vec!["/tidebench/i-pi-rule/period".to_string()]);
+    let rows = reports::columns::Columns::read(&csv).unwrap();
+    for (k, m) in mcap::MessageStream::new(&bytes).unwrap().enumerate() {
+        let v: serde_json::Value = serde_json::from_slice(&m.unwrap().data).unwrap();
+        let keys: Vec<&str> = v.as_object().unwrap().keys().map(|s| s.as_str()).collect();
+        assert_eq!(keys.len(), expected.len(), "message {k}");
+        for col in &expected {
+            assert!(v.get(*col).is_some(), "message {k} has no {col}");
+        }
+        assert_eq!(
+            v["y_cm"].as_f64(),
+            rows.get("y_cm").map(|c| c[k]),
+            "message {k}"
         );
+        assert_eq!(v["health"], "ok");
+    }
+    // the layout plots paths of that channel, each a column of the message
+    let layout: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("foxglove-layout.json")).unwrap()).unwrap();
+    let paths: Vec<String> = layout["configById"]
+        .as_object()
+        .unwrap()
+        .values()
+        .flat_map(|p| p["paths"].as_array().unwrap().clone())
+        .map(|p| p["value"].as_str().unwrap().to_string())
+        .collect();
+    assert!(paths.len() >= 5, "{paths:?}");
+    for p in &paths {
+        let col = p.strip_prefix("/tidebench/i-pi-rule/period.").unwrap();
+        assert!(expected.contains(&col), "{p}");
     }
     let names: Vec<&str> = summary_rec
         .attachment_indexes
@@ -79,10 +102,7 @@ fn mcap_recording_reads_back_with_every_channel_and_attachment() {
             "{stdout}\n{}",
             String::from_utf8_lossy(&o.stderr)
         );
-        assert!(
-            stdout.contains(&format!("channels {}", expected.len())),
-            "{stdout}"
-        );
+        assert!(stdout.contains("channels 1\n"), "{stdout}");
         assert!(
             stdout.contains("attachments model.toml,scenario.toml"),
             "{stdout}"
