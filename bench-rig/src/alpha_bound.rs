@@ -43,6 +43,7 @@ use crate::transport::{InProcessController, InProcessPlant};
 use controller::derivative::{Algebraic, Estimator};
 use controller::model_free::{Kind, ModelFree, ModelFreeGains};
 use controller::tuning::alpha_ratio_bound;
+use diagnosis::localise::periodogram;
 use plant_emulator::Plant;
 use std::path::Path;
 
@@ -269,29 +270,25 @@ impl BoundRun {
 }
 
 /// The period \[s\] of the largest DFT bin of `x` (sampled every `h_s`) among the bins with
-/// periods up to `longest_s` (the tide's own slow motion of the weir is longer). Infinite for
-/// fewer than 4 samples.
+/// periods up to `longest_s` (the tide's own slow motion of the weir is longer): bin
+/// `j = ceil(n h / longest)..=n/2` of the periodogram of `x - mean(x)`
+/// ([`diagnosis::localise::periodogram`], an FFT), period `n h / j`; the first of equal bins.
+/// Infinite for fewer than 4 samples. The FFT replaced a direct DFT (a rotating phasor per
+/// bin, O(n^2)); it picks the same bin (test
+/// `dominant_period_picks_the_bin_the_direct_dft_picks`).
 pub fn dominant_period_s(x: &[f64], h_s: f64, longest_s: f64) -> f64 {
     let n = x.len();
     if n < 4 {
         return f64::INFINITY;
     }
     let mean = x.iter().sum::<f64>() / n as f64;
+    let centred: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    let p = periodogram(&centred);
     let first = ((n as f64 * h_s / longest_s).ceil() as usize).max(1);
     let mut best = (0.0f64, f64::INFINITY);
-    for j in first..=n / 2 {
-        // The bin's phasor e^{i w k} by rotation (one sin_cos per bin, not per sample).
-        let (sw, cw) = (2.0 * std::f64::consts::PI * j as f64 / n as f64).sin_cos();
-        let (mut cs, mut sn) = (1.0f64, 0.0f64);
-        let (mut re, mut im) = (0.0, 0.0);
-        for v in x {
-            re += (v - mean) * cs;
-            im += (v - mean) * sn;
-            (cs, sn) = (cs * cw - sn * sw, sn * cw + cs * sw);
-        }
-        let p = re * re + im * im;
-        if p > best.0 {
-            best = (p, n as f64 * h_s / j as f64);
+    for (j, &pj) in p.iter().enumerate().skip(first) {
+        if pj > best.0 {
+            best = (pj, n as f64 * h_s / j as f64);
         }
     }
     best.1
@@ -318,6 +315,64 @@ impl RowSink for Columns {
 #[cfg(test)]
 mod tests {
     use super::dominant_period_s;
+
+    /// The direct DFT the FFT replaced, as it was: the largest bin's (power, period), each
+    /// bin's phasor by rotation.
+    fn direct(x: &[f64], h_s: f64, longest_s: f64) -> (f64, f64) {
+        let n = x.len();
+        let mean = x.iter().sum::<f64>() / n as f64;
+        let first = ((n as f64 * h_s / longest_s).ceil() as usize).max(1);
+        let mut best = (0.0f64, f64::INFINITY);
+        for j in first..=n / 2 {
+            let (sw, cw) = (2.0 * std::f64::consts::PI * j as f64 / n as f64).sin_cos();
+            let (mut cs, mut sn) = (1.0f64, 0.0f64);
+            let (mut re, mut im) = (0.0, 0.0);
+            for v in x {
+                re += (v - mean) * cs;
+                im += (v - mean) * sn;
+                (cs, sn) = (cs * cw - sn * sw, sn * cw + cs * sw);
+            }
+            let p = re * re + im * im;
+            if p > best.0 {
+                best = (p, n as f64 * h_s / j as f64);
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn dominant_period_picks_the_bin_the_direct_dft_picks() {
+        // a rate-limited command's period-to-period change: a clipped oscillation of 4.6 s
+        // (46 periods at h = 0.1 s) on noise, a white noise alone and a pure 0.2 s chatter
+        // (the Nyquist bin), at the lengths of the last third of 600 s, 1200 s and odd runs
+        let mut seed: u64 = 99;
+        let mut noise = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for n in [2000, 4000, 4001, 997] {
+            let tau = 2.0 * std::f64::consts::PI;
+            let signals: [Vec<f64>; 3] = [
+                (0..n)
+                    .map(|k| (3.0 * (tau * k as f64 / 46.0).sin()).clamp(-1.0, 1.0) + 0.3 * noise())
+                    .collect(),
+                (0..n).map(|_| noise()).collect(),
+                (0..n)
+                    .map(|k| if k % 2 == 0 { 1.0 } else { -1.0 })
+                    .collect(),
+            ];
+            for x in &signals {
+                let (power, period) = direct(x, 0.1, 60.0);
+                assert_eq!(
+                    dominant_period_s(x, 0.1, 60.0),
+                    period,
+                    "n = {n}, power {power}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn dominant_period_finds_a_sinusoid_under_a_slow_drift() {
