@@ -23,6 +23,7 @@ use crate::effects::{self, Effect};
 use crate::error::SimError;
 use crate::lm::{self, LmOptions};
 use crate::localise::autocorr_time;
+use crate::normal::{Z_ONE_SIDED_5_PERCENT, Z_TWO_SIDED_95_PERCENT};
 use crate::par::par_map;
 use crate::param::Param;
 use crate::problem::Problem;
@@ -91,10 +92,10 @@ pub struct Rung {
 pub struct EngineOptions {
     /// Minimum relative held-out gain to accept a rung.
     pub min_rel_gain: f64,
-    /// Minimum z of the cumulative model against the recalibrated baseline (1.645: one-sided
-    /// 5 % level).
+    /// Minimum z of the cumulative model against the recalibrated baseline (1.645, the one-sided
+    /// 5 % level [`Z_ONE_SIDED_5_PERCENT`]).
     pub min_z: f64,
-    /// Minimum z of a rung against the previous rung (1.645: one-sided 5 %), and of the loss
+    /// Minimum z of a rung against the previous rung (1.645, [`Z_ONE_SIDED_5_PERCENT`]), and of the loss
     /// without an earlier effect on the backward re-check.
     pub min_z_step: f64,
     /// Most rungs.
@@ -111,8 +112,8 @@ impl Default for EngineOptions {
     fn default() -> Self {
         Self {
             min_rel_gain: 0.02,
-            min_z: 1.645,
-            min_z_step: 1.645,
+            min_z: Z_ONE_SIDED_5_PERCENT,
+            min_z_step: Z_ONE_SIDED_5_PERCENT,
             max_rungs: 6,
             lm: LmOptions::default(),
             threads: 2,
@@ -246,7 +247,7 @@ impl Problem<'_> {
             .iter()
             .zip(f.theta.iter().zip(&f.std_err))
             .map(|(p, (&v, &se))| {
-                let h = 1.96 * se * tau.sqrt();
+                let h = Z_TWO_SIDED_95_PERCENT * se * tau.sqrt();
                 let tol = 1e-6 * (p.hi - p.lo).abs();
                 Fitted {
                     name: p.name.clone(),

@@ -7,7 +7,8 @@
 //! [`effects`] (the library at the ports), [`problem`] (the weighted residuals a fit works on),
 //! [`lm`] (Levenberg-Marquardt, nalgebra), [`engine`] (recalibration, ladder, selection),
 //! [`screen`] (the ladder's quick screen of candidates), [`par`] (the parallel map),
-//! [`localise`] (regimes, bands, whiteness), [`recording`] (CSV, mapping, units, gaps),
+//! [`localise`] (regimes, bands, whiteness), [`normal`] (the normal quantiles of the rules),
+//! [`recording`] (CSV, mapping, units, gaps),
 //! [`tanks`], [`emps`] (families), [`report`] (report, summary, files).
 
 pub mod effects;
@@ -20,6 +21,7 @@ pub mod lm;
 pub mod localise;
 pub mod model;
 pub mod noise;
+pub mod normal;
 pub mod par;
 pub mod param;
 pub mod problem;

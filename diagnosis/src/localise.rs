@@ -6,6 +6,7 @@
 //! rho > 0.05, at most 200 lags) accounts for correlated residuals. A regime is flagged when its
 //! energy share exceeds its time share by a factor 1.5 and z > 3.
 
+use crate::normal::SIGMA_PER_MAD;
 use realfft::RealFftPlanner;
 use serde::Serialize;
 
@@ -121,7 +122,7 @@ pub fn residual_steps(experiment: usize, r: &[f64], y: &[f64], k_sigma: f64) -> 
     }
     let m = med(&mut scale);
     let mut dev: Vec<f64> = scale.iter().map(|v| (v - m).abs()).collect();
-    let sigma = 1.4826 * med(&mut dev);
+    let sigma = SIGMA_PER_MAD * med(&mut dev);
     if sigma <= 0.0 {
         return Vec::new();
     }

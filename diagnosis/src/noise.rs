@@ -21,6 +21,7 @@
 //! times too large (a weir on a compliant coupling ringing at 4 s read 10 times the
 //! potentiometer's noise, and the verdict said "named" over it).
 
+use crate::normal::SIGMA_PER_MAD;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
@@ -55,7 +56,7 @@ fn mad_scale(x: &[f64]) -> f64 {
     let med = v[v.len() / 2];
     let mut dev: Vec<f64> = v.iter().map(|x| (x - med).abs()).collect();
     dev.sort_by(|a, b| a.total_cmp(b));
-    1.4826 * dev[dev.len() / 2]
+    SIGMA_PER_MAD * dev[dev.len() / 2]
 }
 
 /// Robust lag-1 autocorrelation: the correlation of the pairs inside 5 robust sigmas.

@@ -5,6 +5,7 @@
 use crate::effects::Effect;
 use crate::error::SimError;
 use crate::model::{Horizon, Rig};
+use crate::normal::MEDIAN_ABS_STANDARD_NORMAL;
 
 /// Per-sample weighted residuals of a structure: `(train, heldout)` as flat vectors, plus per
 /// channel (train, heldout) residuals.
@@ -50,7 +51,7 @@ impl<'a> Problem<'a> {
                 }
                 d2.sort_by(|a, b| a.total_cmp(b));
                 let med = d2.get(d2.len() / 2).copied().unwrap_or(1.0);
-                let s = (med / 0.6745 / 6f64.sqrt())
+                let s = (med / MEDIAN_ABS_STANDARD_NORMAL / 6f64.sqrt())
                     .max(1e-6 * (hi - lo).abs())
                     .max(1e-12);
                 1.0 / s
