@@ -26,6 +26,7 @@
 pub mod alpha_bound;
 pub mod conceal;
 pub mod design;
+pub mod embedded;
 pub mod faults;
 pub mod faults_table;
 pub mod foxglove;

@@ -7,13 +7,32 @@ use bench_rig::scenario::{self, ControllerSpec, Scenario};
 use plant_emulator::Plant;
 use std::path::Path;
 
-/// The scenario file at `path`, or the embedded paper sinusoid; a bad file is bad input.
+/// The scenario file at `path`, or the embedded paper sinusoid; a bad file is bad input. A
+/// `path` that is no file but the name of a shipped scenario (`paper-ebb`, `paper-ebb.toml`) is
+/// that scenario, embedded (`tidebench shipped` lists them).
 pub fn scenario(path: Option<&Path>) -> Result<Scenario, CliError> {
     match path {
-        Some(p) => scenario::load(p),
+        Some(p) => scenario::load(&resolved(p)),
         None => scenario::embedded_default(),
     }
     .map_err(CliError::input)
+}
+
+/// `p`, or the embedded scenario its bare name stands for when there is no such file.
+pub fn resolved(p: &Path) -> std::path::PathBuf {
+    let bare = p.components().count() == 1;
+    match p.to_str() {
+        Some(name) if bare && !p.exists() => bench_rig::embedded::scenario_named(name)
+            .map(Into::into)
+            .unwrap_or_else(|| p.to_path_buf()),
+        _ => p.to_path_buf(),
+    }
+}
+
+/// The text of a model or data file: a path, or an embedded name (`embedded:models/...`).
+pub fn text(p: &Path, cap: intake::Cap) -> Result<String, CliError> {
+    bench_rig::embedded::read_to_string(p, cap)
+        .map_err(|e| CliError::Input(format!("{}: {e}", p.display())))
 }
 
 /// Monotonic seconds since this clock was made (`std::time::Instant`).

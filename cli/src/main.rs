@@ -58,6 +58,9 @@ enum Cmd {
     /// Print the shell completion script of every subcommand and option (bash, zsh, fish,
     /// elvish, powershell), e.g. `tidebench completions bash > ~/.local/share/bash-completion/completions/tidebench`.
     Completions(cmd::completions::CompletionsArgs),
+    /// List the scenarios, models and data files shipped inside the binary (a scenario runs
+    /// by its name, `tidebench run paper-ebb`), or write them out with --write DIR.
+    Shipped(cmd::shipped::ShippedArgs),
 }
 
 fn main() -> ExitCode {
@@ -81,6 +84,7 @@ fn main() -> ExitCode {
         Cmd::SweepMerge(a) => cmd::sweep_merge::run(&a),
         Cmd::Replay(a) => cmd::replay::run(&a),
         Cmd::Completions(a) => cmd::completions::run(&a),
+        Cmd::Shipped(a) => cmd::shipped::run(&a),
     };
     error::exit_code(result)
 }

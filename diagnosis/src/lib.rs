@@ -46,6 +46,9 @@ use recording::{parse_mapping, read_csv, ReadOptions, RowCounts, TIME_UNITS};
 pub struct Request {
     /// Model file (a diagnosis model file with `[model] family = ...`).
     pub model: PathBuf,
+    /// The model's text when it is not read from `model` (a model embedded in the binary:
+    /// `model` then only names it in messages).
+    pub model_text: Option<String>,
     /// Recording (CSV with a header row).
     pub recording: PathBuf,
     /// Column mapping `port=column[unit],...` (`t`, `u`, and the family's measured ports).
@@ -74,6 +77,7 @@ impl Request {
     pub fn new(model: PathBuf, recording: PathBuf, columns: &str) -> Self {
         Self {
             model,
+            model_text: None,
             recording,
             columns: columns.into(),
             holdout_columns: None,
@@ -213,7 +217,10 @@ fn experiments_counted(
 /// Diagnose a recording against a model: see the crate doc. Never panics on bad input.
 pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
     let mpath = request.model.display().to_string();
-    let text = read(&request.model, intake::MODEL, None)?;
+    let text = match &request.model_text {
+        Some(t) => t.clone(),
+        None => read(&request.model, intake::MODEL, None)?,
+    };
     let v: toml::Value = toml::from_str(&text).map_err(|e| DiagnoseError::Model {
         path: mpath.clone(),
         detail: e.to_string(),

@@ -169,7 +169,7 @@ pub struct LatencyArgs {
     /// Payload of the bare ping-pong (the SensorSample is 84 bytes).
     #[arg(long, default_value_t = 84)]
     pub payload_bytes: usize,
-    /// Scenario whose controller answers the samples (default scenarios/paper-sinusoid.toml).
+    /// Scenario whose controller answers the samples (default: the shipped scenarios/paper-sinusoid.toml, embedded).
     #[arg(long)]
     pub scenario: Option<PathBuf>,
     /// Controller of that scenario (default: its first).

@@ -404,8 +404,8 @@ impl RecordIn {
 
 /// `tidebench latency`.
 pub fn latency(a: &LatencyArgs) -> Result<()> {
-    let repo_default = PathBuf::from("scenarios/paper-sinusoid.toml");
-    let scenario = a.scenario.clone().unwrap_or(repo_default);
+    let embedded_default = PathBuf::from("embedded:scenarios/paper-sinusoid.toml");
+    let scenario = a.scenario.clone().unwrap_or(embedded_default);
     let sc = bench_rig::scenario::load(&scenario).map_err(|e| anyhow::anyhow!("{e}"))?;
     let ctrl_name = match &a.controller {
         Some(n) => n.clone(),

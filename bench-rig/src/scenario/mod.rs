@@ -302,7 +302,10 @@ fn gauge_points(
     mean_cm: f64,
     range_cm: f64,
 ) -> Result<Vec<(f64, f64)>, String> {
-    let cols = reports::columns::Columns::read(path).map_err(|e| e.to_string())?;
+    let text = crate::embedded::read_to_string(path, intake::RECORDING)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let cols = reports::columns::Columns::parse(&text, &path.display().to_string())
+        .map_err(|e| e.to_string())?;
     let t = cols
         .get(time_column)
         .ok_or_else(|| format!("{}: no column `{time_column}`", path.display()))?;
@@ -552,17 +555,7 @@ pub struct Scenario {
 /// The scenario `tidebench run` uses when given none: scenarios/paper-sinusoid.toml with
 /// models/padova-flume.toml, both compiled into the binary.
 pub fn embedded_default() -> Result<Scenario, ScenarioError> {
-    const SCENARIO: &str = include_str!("../../../scenarios/paper-sinusoid.toml");
-    const MODEL: &str = include_str!("../../../models/padova-flume.toml");
-    let path = Path::new("embedded:scenarios/paper-sinusoid.toml");
-    let file = parse_file(SCENARIO, path)?;
-    Ok(Scenario {
-        path: path.to_path_buf(),
-        model_origin: "embedded:models/padova-flume.toml".into(),
-        model_text: MODEL.into(),
-        file,
-        text: SCENARIO.into(),
-    })
+    load(Path::new("embedded:scenarios/paper-sinusoid.toml"))
 }
 
 impl Scenario {
@@ -677,13 +670,15 @@ pub const SWEEP_GATE_METRICS: &[&str] = &[
 /// keeps one result per run in memory.
 pub const MAX_SWEEP_RUNS: u64 = 100_000;
 
-/// Reads, parses and validates a scenario file.
+/// Reads, parses and validates a scenario file (or an embedded one, `embedded:scenarios/...`:
+/// `crate::embedded`).
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-    let text =
-        intake::read_to_string(path, intake::SCENARIO).map_err(|source| ScenarioError::Io {
+    let text = crate::embedded::read_to_string(path, intake::SCENARIO).map_err(|source| {
+        ScenarioError::Io {
             path: path.display().to_string(),
             source,
-        })?;
+        }
+    })?;
     parse(&text, path)
 }
 
@@ -725,7 +720,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
         })?;
     }
     let model_path = base.join(file.scenario.model.get_ref());
-    let model_text = intake::read_to_string(&model_path, intake::MODEL).map_err(|e| {
+    let model_text = crate::embedded::read_to_string(&model_path, intake::MODEL).map_err(|e| {
         let (line, col) = line_col(text, file.scenario.model.span().start);
         ScenarioError::Invalid {
             path: shown.clone(),
@@ -739,7 +734,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
     })?;
     Ok(Scenario {
         path: path.to_path_buf(),
-        model_origin: model_path.display().to_string(),
+        model_origin: crate::embedded::shown(&model_path),
         model_text,
         file,
         text: text.to_string(),

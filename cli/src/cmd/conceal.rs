@@ -32,7 +32,8 @@ pub struct ConcealArgs {
     /// Length of the recording, s.
     #[arg(long, default_value_t = 1440.0)]
     pub duration_s: f64,
-    /// Plant model the recording is generated on (default: models/padova-flume.toml; the
+    /// Plant model the recording is generated on (default: the shipped models/padova-flume.toml,
+    /// embedded, `embedded:models/padova-flume.toml`; the
     /// independent suite's default is the copy compiled into the binary).
     #[arg(long)]
     pub model: Option<PathBuf>,
@@ -70,9 +71,11 @@ fn list_suites(duration_s: f64) {
 }
 
 fn read_text(p: &std::path::Path) -> Result<String, CliError> {
-    intake::read_to_string(p, intake::MODEL)
-        .map_err(|e| CliError::Input(format!("{}: {e}", p.display())))
+    crate::load::text(p, intake::MODEL)
 }
+
+/// The model a recording is generated on without `--model`: the shipped flume, embedded.
+const EMBEDDED_MODEL: &str = "embedded:models/padova-flume.toml";
 
 /// Writes the recording of the chosen case (or lists the cases).
 pub fn run(a: &ConcealArgs) -> Result<Status, CliError> {
@@ -116,7 +119,7 @@ fn conceal_own(a: &ConcealArgs) -> Result<(), CliError> {
     let model = a
         .model
         .clone()
-        .unwrap_or_else(|| PathBuf::from("models/padova-flume.toml"));
+        .unwrap_or_else(|| PathBuf::from(EMBEDDED_MODEL));
     let text = read_text(&model)?;
     let rec = bench_rig::conceal::own::generate(&text, &case).map_err(CliError::input)?;
     held.write(rec.to_csv().as_bytes())?;
@@ -169,7 +172,7 @@ fn conceal_independent(a: &ConcealArgs) -> Result<(), CliError> {
     let model = a
         .model
         .clone()
-        .unwrap_or_else(|| PathBuf::from("models/padova-flume.toml"));
+        .unwrap_or_else(|| PathBuf::from(EMBEDDED_MODEL));
     println!(
         "wrote {} ({} rows, independent case `{}`, seed {}; generated in {wall_s:.2} s wall, {:.0} x real time); diagnose it with:\n  tidebench diagnose --model {} --recording {} --columns '{FLUME_COLUMNS}'",
         a.out.display(),

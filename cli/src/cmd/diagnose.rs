@@ -6,7 +6,8 @@ use std::path::PathBuf;
 #[derive(clap::Args, Clone, Debug)]
 /// `tidebench diagnose` (docs/diagnosis.md).
 pub struct DiagnoseArgs {
-    /// Model file (models/padova-flume.toml, models/cascaded-tanks.toml, models/emps-force.toml).
+    /// Model file (models/padova-flume.toml, models/cascaded-tanks.toml, models/emps-force.toml),
+    /// or a shipped one by its embedded name (`embedded:models/padova-flume.toml`).
     #[arg(long)]
     pub model: PathBuf,
     /// Recording, CSV with a header row.
@@ -45,6 +46,9 @@ pub fn run(a: &DiagnoseArgs) -> Result<Status, CliError> {
         .unwrap_or("model");
     let out = crate::out::claim(a.out.clone(), &format!("diagnose-{stem}"))?;
     let mut req = diagnosis::Request::new(a.model.clone(), a.recording.clone(), &a.columns);
+    if bench_rig::embedded::is_embedded(&a.model) {
+        req.model_text = Some(crate::load::text(&a.model, intake::MODEL)?);
+    }
     req.holdout_columns = a.holdout_columns.clone();
     req.holdout_fraction = a.holdout_fraction;
     req.sample_time_s = a.sample_time_s;

@@ -9,6 +9,7 @@ pub mod diagnose;
 pub mod latency;
 pub mod replay;
 pub mod run;
+pub mod shipped;
 pub mod sweep;
 pub mod sweep_merge;
 pub mod tune;

@@ -52,9 +52,9 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
             summary::run_scenario_with(&sc, dir, fidelity, None, &mut load::timed_run)?
         }
         TransportArg::Zenoh => {
-            if !sc.path.is_file() {
+            if !sc.path.is_file() && !bench_rig::embedded::is_embedded(&sc.path) {
                 return Err(CliError::input(
-                    "--transport zenoh needs a scenario file (the node binaries load it)",
+                    "--transport zenoh needs a scenario file or a shipped scenario (the node binaries load it)",
                 ));
             }
             let only = hil.only_names(&sc);

@@ -42,8 +42,8 @@ fn run_without_arguments_uses_the_embedded_paper_sinusoid_and_writes_summary_and
     for c in summary["controllers"].as_array().unwrap() {
         let rec = out.join(c["recording"].as_str().unwrap());
         let lines = std::fs::read_to_string(&rec).unwrap().lines().count();
-        // Header, one row per period, the end-of-run marker.
-        assert_eq!(lines, 1 + 14_400 + 1, "{}", rec.display());
+        // Header and one row per period (the end record is in the sidecar).
+        assert_eq!(lines, 1 + 14_400, "{}", rec.display());
         assert!(c["real_time_factor"].as_f64().unwrap() > 1.0);
     }
 }
@@ -153,8 +153,8 @@ fn duration_s_shortens_an_in_process_run_and_the_summary_says_so() {
     for c in controllers {
         let rec = out.join(c["recording"].as_str().unwrap());
         let lines = std::fs::read_to_string(&rec).unwrap().lines().count();
-        // header, 300 periods of 0.1 s, the end-of-run marker
-        assert_eq!(lines, 1 + 300 + 1, "{}", rec.display());
+        // header and 300 periods of 0.1 s (the end record is in the sidecar)
+        assert_eq!(lines, 1 + 300, "{}", rec.display());
     }
 }
 

@@ -23,6 +23,7 @@ mod replay;
 mod replay_damaged;
 mod saint_venant_loop;
 mod sane_values;
+mod shipped;
 mod sweep;
 mod tune;
 mod verdicts;

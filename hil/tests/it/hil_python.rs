@@ -75,7 +75,7 @@ fn a_python_pi_closes_the_loop_and_is_scored() {
         "itse {itse}, max |e| {max_e}"
     );
     let rec = std::fs::read_to_string(out.join(c["recording"].as_str().unwrap())).unwrap();
-    // Header, 4800 rows, the end-of-run marker.
-    assert_eq!(rec.lines().count(), 4802);
+    // Header and 4800 rows (the end record is in the sidecar).
+    assert_eq!(rec.lines().count(), 4801);
     assert!(c["digest"].as_str().unwrap().len() == 16);
 }
