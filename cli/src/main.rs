@@ -72,6 +72,7 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    hil::logging::init();
     let result = match Cli::parse().cmd {
         Cmd::Run(a) => cmd::run::run(&a),
         Cmd::Latency(a) => cmd::latency::run(&a),

@@ -218,15 +218,40 @@ pub fn reading(path: &Path, p: intake::Progress) {
     }
 }
 
-/// A progress bar on stderr when it is a terminal; nothing otherwise.
+/// Seconds between two progress lines when stderr is not a terminal (a CI log), unless
+/// `TIDEBENCH_PROGRESS_EVERY_S` sets another (a positive number of seconds).
+pub const PROGRESS_LINE_EVERY_S: f64 = 10.0;
+
+/// The interval of progress lines: `TIDEBENCH_PROGRESS_EVERY_S`, or [`PROGRESS_LINE_EVERY_S`].
+fn progress_every_s() -> f64 {
+    std::env::var("TIDEBENCH_PROGRESS_EVERY_S")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .unwrap_or(PROGRESS_LINE_EVERY_S)
+}
+
+/// When the current job's progress started and when its last line was written.
+static PROGRESS: std::sync::Mutex<Option<(std::time::Instant, std::time::Instant)>> =
+    std::sync::Mutex::new(None);
+
+/// Progress of a job of `total` steps on stderr: a bar redrawn in place on a terminal; in a log
+/// (not a terminal) a line `progress: 40 of 200 (20 %), 12 s` at most every
+/// [`PROGRESS_LINE_EVERY_S`] and at the end, so a long sweep or run is never silent there.
+///
+/// Hand-written rather than `indicatif`: the library reports through a plain
+/// `Fn(usize, usize)` (it knows no terminal), and the bar is these few lines.
 pub fn progress(done: usize, total: usize) {
     use std::io::{IsTerminal, Write};
     let mut e = std::io::stderr();
-    if !e.is_terminal() || total == 0 {
+    if total == 0 {
         return;
     }
+    if !e.is_terminal() {
+        return progress_line(done, total);
+    }
     let width = 40;
-    let filled = done * width / total;
+    let filled = done.min(total) * width / total;
     let _ = write!(
         e,
         "\r[{}{}] {done}/{total}",
@@ -237,6 +262,46 @@ pub fn progress(done: usize, total: usize) {
         let _ = writeln!(e);
     }
     let _ = e.flush();
+}
+
+/// [`progress`] in a log: a line when [`PROGRESS_LINE_EVERY_S`] have passed, and at the end.
+fn progress_line(done: usize, total: usize) {
+    let now = std::time::Instant::now();
+    let mut state = PROGRESS.lock().unwrap_or_else(|p| p.into_inner());
+    let (start, last) = *state.get_or_insert((now, now));
+    let end = done >= total;
+    if end || now.duration_since(last).as_secs_f64() >= progress_every_s() {
+        eprintln!(
+            "progress: {done} of {total} ({:.0} %), {:.0} s",
+            100.0 * done as f64 / total as f64,
+            now.duration_since(start).as_secs_f64()
+        );
+        *state = if end { None } else { Some((start, now)) };
+    }
+}
+
+/// Runs `job`, and while it runs writes `<what>: working, N s` to stderr every
+/// [`PROGRESS_LINE_EVERY_S`] when stderr is not a terminal (a CI log), so a diagnosis of
+/// minutes is not silent there (`RUST_LOG=info` adds its stages).
+pub fn with_heartbeat<T>(what: &str, job: impl FnOnce() -> T) -> T {
+    use std::io::IsTerminal;
+    if std::io::stderr().is_terminal() {
+        return job();
+    }
+    let (stop, stopped) = std::sync::mpsc::channel::<()>();
+    std::thread::scope(|s| {
+        s.spawn(move || {
+            let start = std::time::Instant::now();
+            let every = std::time::Duration::from_secs_f64(progress_every_s());
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = stopped.recv_timeout(every)
+            {
+                eprintln!("{what}: working, {:.0} s", start.elapsed().as_secs_f64());
+            }
+        });
+        let out = job();
+        let _ = stop.send(());
+        out
+    })
 }
 
 #[cfg(test)]

@@ -31,6 +31,7 @@ pub mod args;
 pub mod auth;
 pub mod config;
 pub mod latency;
+pub mod logging;
 pub mod record_gate;
 pub mod runner;
 pub mod tune_link;

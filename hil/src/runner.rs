@@ -58,6 +58,7 @@ fn spawn(name: &str, args: &[String]) -> Result<ChildGuard> {
         .args(args)
         .spawn()
         .with_context(|| format!("starting {name}"))?;
+    tracing::info!(node = name, pid = child.id(), args = ?args, "node started");
     Ok(ChildGuard::new(name, child))
 }
 
@@ -228,7 +229,10 @@ fn run_one_inner(
                         progress(k as usize + 1, total_periods as usize);
                     }
                 }
-                Took::End(outcome, link) => break (outcome, Some(link)),
+                Took::End(outcome, link) => {
+                    tracing::info!(?outcome, "the plant's end record");
+                    break (outcome, Some(link));
+                }
             },
             _ => {
                 let taken = rin.gate.next_k();

@@ -54,11 +54,13 @@ pub fn run(a: &DiagnoseArgs) -> Result<Status, CliError> {
     req.sample_time_s = a.sample_time_s;
     req.gaps_allowed = a.gaps_allowed;
     req.read_progress = Some(crate::out::reading);
-    let report = diagnosis::diagnose(&req).map_err(|e| match e {
-        // a model that loads but cannot be simulated on the recording is a run failure
-        diagnosis::DiagnoseError::Simulation(_) => CliError::run(e),
-        _ => CliError::input(e),
-    })?;
+    let report = crate::out::with_heartbeat("diagnose", || diagnosis::diagnose(&req)).map_err(
+        |e| match e {
+            // a model that loads but cannot be simulated on the recording is a run failure
+            diagnosis::DiagnoseError::Simulation(_) => CliError::run(e),
+            _ => CliError::input(e),
+        },
+    )?;
     print!("{}", report.terminal_summary());
     let paths = diagnosis::write_outputs(&report, out.path()).map_err(CliError::run)?;
     for p in paths {

@@ -221,3 +221,52 @@ fn check_of_two_files_with_one_scenario_name_keeps_both_folders_and_both_suites(
         "the second suite names its file: {junit}"
     );
 }
+
+/// Runs `tidebench run paper-flood --transport zenoh` for 10 s with `RUST_LOG` as given (None:
+/// unset); returns (exit code, stderr).
+fn zenoh_run_logged(tag: &str, rust_log: Option<&str>) -> (i32, String) {
+    let out = tmp(tag);
+    let mut c = Command::new(env!("CARGO_BIN_EXE_tidebench"));
+    c.args([
+        "run",
+        "paper-flood",
+        "--transport",
+        "zenoh",
+        "--only",
+        "PI (Table 3)",
+        "--duration-s=10",
+        "--out",
+        out.to_str().unwrap(),
+    ])
+    .env_remove("RUST_LOG");
+    if let Some(l) = rust_log {
+        c.env("RUST_LOG", l);
+    }
+    let o = c.output().unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into(),
+    )
+}
+
+#[test]
+fn rust_log_shows_the_nodes_started_and_zenohs_own_logs_on_stderr() {
+    let (code, quiet) = zenoh_run_logged("log-quiet", None);
+    assert_eq!(code, 0, "{quiet}");
+    assert!(
+        !quiet.contains(" INFO "),
+        "without RUST_LOG, warnings only: {quiet}"
+    );
+    let (code, loud) = zenoh_run_logged("log-info", Some("info"));
+    assert_eq!(code, 0, "{loud}");
+    assert!(
+        loud.contains("node started") && loud.contains("tidebench-plant"),
+        "{loud}"
+    );
+    assert!(loud.contains("the plant's end record"), "{loud}");
+    assert!(
+        loud.lines()
+            .any(|l| l.contains(" INFO ") && l.contains(" zenoh")),
+        "Zenoh's own logs come through: {loud}"
+    );
+}

@@ -107,6 +107,24 @@ fn conceal_and_diagnose_outside_the_repository_use_the_embedded_flume_model() {
         .nth(1)
         .unwrap()
         .trim_end_matches('\'');
+    // a heartbeat every 0.5 s: stderr is not a terminal, as in a CI log
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tidebench"))
+        .env("TIDEBENCH_PROGRESS_EVERY_S", "0.5")
+        .args([
+            "diagnose",
+            "--model",
+            "embedded:models/padova-flume.toml",
+            "--recording",
+            rec.to_str().unwrap(),
+            "--columns",
+            columns,
+            "--out",
+            dir.join("diag-heartbeat").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("diagnose: working, "), "{err}");
     let (code, stdout, stderr) = tidebench_outside(&[
         "diagnose",
         "--model",

@@ -117,6 +117,8 @@ fn a_broken_gate_exits_1() {
     ]);
     assert_eq!(code, 1, "{out}{err}");
     assert!(out.contains("): fail"), "{out}");
+    // stderr is not a terminal here, as in a CI log: the sweep says how far it got
+    assert!(err.contains("progress: 2 of 2 (100 %)"), "{err}");
 }
 
 #[test]

@@ -107,6 +107,7 @@ enum End {
 }
 
 fn main() -> std::process::ExitCode {
+    hil::logging::init();
     match run() {
         Ok(End::Done) => std::process::ExitCode::SUCCESS,
         Ok(End::BenchGone) => std::process::ExitCode::from(4),

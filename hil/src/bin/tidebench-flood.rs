@@ -87,6 +87,7 @@ struct Sent {
 const FORGED_STATUS_GAPS: u32 = 0xF10D_F10D;
 
 fn main() -> std::process::ExitCode {
+    hil::logging::init();
     match run() {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {

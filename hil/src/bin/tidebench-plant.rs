@@ -580,6 +580,7 @@ impl RowSink for RecordSink<'_> {
 static COMMANDS_IN: FrameIn = FrameIn::new("command");
 
 fn main() -> ExitCode {
+    hil::logging::init();
     match run() {
         Ok(code) => code,
         Err(e) => {
