@@ -3,6 +3,21 @@
 //! in one place ([`error::exit_code`]: 0 done, 1 a finding, 2 bad input, 3 a failed run,
 //! 4 an unexplained mismatch).
 
+/// `println!` for the human lines of a command: on stdout, or on stderr under `--json` (where
+/// stdout is the command's JSON result alone).
+macro_rules! say {
+    ($($t:tt)*) => {
+        if $crate::out::json() { eprintln!($($t)*) } else { println!($($t)*) }
+    };
+}
+
+/// `print!` of [`say!`].
+macro_rules! say_raw {
+    ($($t:tt)*) => {
+        if $crate::out::json() { eprint!($($t)*) } else { print!($($t)*) }
+    };
+}
+
 mod cmd;
 mod error;
 mod load;

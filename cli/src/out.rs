@@ -218,6 +218,28 @@ pub fn reading(path: &Path, p: intake::Progress) {
     }
 }
 
+/// Whether the command was given `--json` (its human lines go to stderr, `say!`).
+static JSON: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Sets `--json` for this process's command.
+pub fn set_json(on: bool) {
+    JSON.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Whether the command was given `--json`.
+pub fn json() -> bool {
+    JSON.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Under `--json`, `value` pretty-printed as the one thing on stdout; nothing otherwise.
+pub fn emit_json(value: &impl serde::Serialize) -> Result<(), crate::error::CliError> {
+    if json() {
+        let text = serde_json::to_string_pretty(value).map_err(crate::error::CliError::run)?;
+        println!("{text}");
+    }
+    Ok(())
+}
+
 /// Seconds between two progress lines when stderr is not a terminal (a CI log), unless
 /// `TIDEBENCH_PROGRESS_EVERY_S` sets another (a positive number of seconds).
 pub const PROGRESS_LINE_EVERY_S: f64 = 10.0;

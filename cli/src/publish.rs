@@ -33,13 +33,14 @@ pub fn publish(
     let mcaps = mcaps.map_err(report_err)?;
     for (name, st) in &mcaps {
         if st.non_finite > 0 || st.dropped_rows > 0 {
-            println!(
+            say!(
                 "  {name}: MCAP has {} non-finite values (null) and {} dropped rows",
-                st.non_finite, st.dropped_rows
+                st.non_finite,
+                st.dropped_rows
             );
         }
     }
-    println!(
+    say!(
         "  wrote {} ({} figures, {} MCAP recordings)",
         report.html.display(),
         report.figures.len(),

@@ -26,12 +26,16 @@ pub struct CheckArgs {
     /// with faults to this markdown file (docs/faults.md's tables).
     #[arg(long)]
     faults_table: Option<PathBuf>,
+    /// Print the command's result as JSON on stdout (the tables and notes go to stderr).
+    #[arg(long)]
+    json: bool,
 }
 
 /// Loads and validates every scenario before running any; [`Status::Finding`] when a
 /// threshold is broken. A file that does not load or does not fit its model is an `<error>`
 /// in junit.xml and a row of index.html, and then nothing runs (exit 2).
 pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
+    out::set_json(a.json);
     let fidelity = a.fidelity.map(FidelityArg::spec);
     let suite = out::claim(a.out.clone(), "check")?;
     let loaded: Vec<Result<Scenario, CliError>> =
@@ -45,6 +49,7 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
     if !bad.is_empty() {
         let cases: Vec<SuiteCase> = bad.iter().map(|(p, e)| error_case(p, e)).collect();
         write_suite(suite.path(), &cases)?;
+        out::emit_json(&suite_json(&cases, suite.path()))?;
         for (_, e) in &bad {
             eprintln!("error: {e}");
         }
@@ -75,7 +80,7 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
         };
         let dir = held.path();
         let s = summary::run_scenario_with(sc, dir, fidelity, None, &mut load::timed_run)?;
-        print!("{}", summary::table(&s));
+        say_raw!("{}", summary::table(&s));
         publish::publish(sc, &s, dir, fidelity)?;
         failed.extend(summary::failures(&s));
         let href = match &a.out {
@@ -95,14 +100,15 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
     if let Some(path) = &a.faults_table {
         let runs: Vec<&summary::Summary> = with_faults.iter().collect();
         let md = bench_rig::faults_table::markdown(&runs, &path.display().to_string());
-        print!("{md}");
+        say_raw!("{md}");
         std::fs::write(path, &md).map_err(|e| CliError::io(path, e))?;
-        println!("check: wrote {}", path.display());
+        say!("check: wrote {}", path.display());
     }
     write_suite(suite.path(), &cases)?;
+    out::emit_json(&suite_json(&cases, suite.path()))?;
     let counts = Counts::of(cases.iter().map(|c| c.verdict));
     if failed.is_empty() {
-        println!(
+        say!(
             "check: {} scenario(s), {}: every threshold set holds",
             a.scenarios.len(),
             counts.line()
@@ -142,6 +148,27 @@ fn error_case(p: &Path, e: &CliError) -> SuiteCase {
     }
 }
 
+/// `--json`'s result: the suite's verdict, its counts, every case, and the files written.
+fn suite_json(cases: &[SuiteCase], dir: &Path) -> serde_json::Value {
+    let rows: Vec<serde_json::Value> = cases
+        .iter()
+        .map(|c| {
+            serde_json::json!({
+                "scenario": c.scenario, "case": c.case, "verdict": c.verdict,
+                "failures": c.failures, "itse_cm2_s2": c.itse_cm2_s2,
+                "report": c.report_href,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "verdict": Word::of_parts(cases.iter().map(|c| c.verdict)),
+        "counts": Counts::of(cases.iter().map(|c| c.verdict)),
+        "cases": rows,
+        "index_html": dir.join("index.html"),
+        "junit_xml": dir.join("junit.xml"),
+    })
+}
+
 /// index.html and junit.xml of `cases` in the suite's folder.
 fn write_suite(dir: &Path, cases: &[SuiteCase]) -> Result<(), CliError> {
     let index = dir.join("index.html");
@@ -149,6 +176,6 @@ fn write_suite(dir: &Path, cases: &[SuiteCase]) -> Result<(), CliError> {
     std::fs::write(&index, reports::suite::index_html("tidebench check", cases))
         .and_then(|_| std::fs::write(&junit, reports::suite::junit_xml("tidebench check", cases)))
         .map_err(|e| CliError::io(dir, e))?;
-    println!("check: wrote {} and {}", index.display(), junit.display());
+    say!("check: wrote {} and {}", index.display(), junit.display());
     Ok(())
 }

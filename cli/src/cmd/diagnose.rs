@@ -34,11 +34,15 @@ pub struct DiagnoseArgs {
     /// folder under reports/runs/).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Print the command's result as JSON on stdout (the tables and notes go to stderr).
+    #[arg(long)]
+    json: bool,
 }
 
 /// Runs the diagnosis, prints its summary and writes report.json, the improved model and the
 /// plots.
 pub fn run(a: &DiagnoseArgs) -> Result<Status, CliError> {
+    crate::out::set_json(a.json);
     let stem = a
         .model
         .file_stem()
@@ -61,11 +65,12 @@ pub fn run(a: &DiagnoseArgs) -> Result<Status, CliError> {
             _ => CliError::input(e),
         },
     )?;
-    print!("{}", report.terminal_summary());
+    say_raw!("{}", report.terminal_summary());
     let paths = diagnosis::write_outputs(&report, out.path()).map_err(CliError::run)?;
     for p in paths {
-        println!("  wrote {}", p.display());
+        say!("  wrote {}", p.display());
     }
+    crate::out::emit_json(&report)?;
     Ok(status_of_verdict(report.verdict.kind()))
 }
 

@@ -22,12 +22,16 @@ pub struct RunArgs {
     /// reports its verdicts and exits 0 (`check` always gates).
     #[arg(long)]
     strict: bool,
+    /// Print the command's result as JSON on stdout (the tables and notes go to stderr).
+    #[arg(long)]
+    json: bool,
     #[command(flatten)]
     hil: HilArgs,
 }
 
 /// Runs the scenario and writes its outputs.
 pub fn run(a: &RunArgs) -> Result<Status, CliError> {
+    crate::out::set_json(a.json);
     let hil = &a.hil;
     let ignored = hil.zenoh_only_set();
     if hil.transport == TransportArg::InProcess && !ignored.is_empty() {
@@ -69,9 +73,10 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
             )?
         }
     };
-    print!("{}", summary::table(&s));
-    println!("  wrote {}", dir.join("summary.json").display());
+    say_raw!("{}", summary::table(&s));
+    say!("  wrote {}", dir.join("summary.json").display());
     publish::publish(&sc, &s, dir, fidelity)?;
+    crate::out::emit_json(&s)?;
     if a.strict && s.verdict == reports::verdict::Word::Fail {
         for f in summary::failures(&s) {
             eprintln!("fail: {f}");

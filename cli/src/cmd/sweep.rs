@@ -22,10 +22,14 @@ pub struct SweepArgs {
     /// Worker threads (default: the machine's cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Print the command's result as JSON on stdout (the tables and notes go to stderr).
+    #[arg(long)]
+    json: bool,
 }
 
 /// Runs the sweep (or a share of it).
 pub fn run(a: &SweepArgs) -> Result<Status, CliError> {
+    out::set_json(a.json);
     let sc = load::scenario(Some(&a.scenario))?;
     let part = a
         .partition
@@ -44,7 +48,7 @@ pub fn run(a: &SweepArgs) -> Result<Status, CliError> {
     let share = bench_rig::sweep::run_part(&sc, part.unwrap_or((1, 1)), threads, &out::progress)
         .map_err(CliError::input)?;
     // Wall time goes to the terminal only: sweep.json must not depend on the machine.
-    println!(
+    say!(
         "sweep {}: {} runs in {:.1} s on {threads} threads",
         sc.file.scenario.name,
         share.results.len(),
@@ -54,7 +58,7 @@ pub fn run(a: &SweepArgs) -> Result<Status, CliError> {
         let path = dir.join(format!("part-{k}-of-{n}.json"));
         std::fs::write(&path, serde_json::to_string(&share).unwrap_or_default())
             .map_err(|e| CliError::io(&path, e))?;
-        println!(
+        say!(
             "sweep {}: share {k}/{n}, {} runs, wrote {}",
             sc.file.scenario.name,
             share.results.len(),
@@ -63,7 +67,9 @@ pub fn run(a: &SweepArgs) -> Result<Status, CliError> {
         return Ok(Status::Done);
     }
     let s = bench_rig::sweep::merge(&sc, &[share]).map_err(CliError::input)?;
-    write_sweep_summary(&sc, &s, dir)
+    let status = write_sweep_summary(&sc, &s, dir)?;
+    out::emit_json(&s)?;
+    Ok(status)
 }
 
 /// Prints the spreads and gates, writes sweep.json and the ITSE figure; [`Status::Finding`] when
@@ -76,20 +82,30 @@ pub fn write_sweep_summary(
     let path = dir.join("sweep.json");
     let json = serde_json::to_string_pretty(s).unwrap_or_default() + "\n";
     std::fs::write(&path, json).map_err(|e| CliError::io(&path, e))?;
-    println!(
+    say!(
         "sweep {}: {} runs, parameters {}",
         s.scenario,
         s.runs,
         s.parameters.join(", ")
     );
-    println!(
+    say!(
         "  {:<28} {:<34} {:>12} {:>12} {:>12} {:>10}",
-        "controller", "metric", "p50", "p95", "max", "completed"
+        "controller",
+        "metric",
+        "p50",
+        "p95",
+        "max",
+        "completed"
     );
     for sp in &s.spreads {
-        println!(
+        say!(
             "  {:<28} {:<34} {:>12.4} {:>12.4} {:>12.4} {:>10}",
-            sp.controller, sp.metric, sp.p50, sp.p95, sp.max, sp.completed
+            sp.controller,
+            sp.metric,
+            sp.p50,
+            sp.p95,
+            sp.max,
+            sp.completed
         );
     }
     // ITSE of every run against the first varied parameter's factor, per controller.
@@ -140,7 +156,7 @@ pub fn write_sweep_summary(
     }
     let mut failed = false;
     for g in &s.gates {
-        println!(
+        say!(
             "  gate {} {} q{} = {:.4} (max {}): {}{}",
             g.controller,
             g.metric,
@@ -156,9 +172,9 @@ pub fn write_sweep_summary(
         failed |= !g.passed;
     }
     if s.gates.is_empty() {
-        println!("  sweep: ungated (the scenario's [sweep] sets no [[sweep.gate]])");
+        say!("  sweep: ungated (the scenario's [sweep] sets no [[sweep.gate]])");
     }
-    println!("  wrote {}", path.display());
+    say!("  wrote {}", path.display());
     Ok(if failed {
         Status::Finding
     } else {

@@ -180,3 +180,103 @@ fn check_validates_every_file_before_running_any_and_writes_an_error_for_each_ba
     assert_eq!(code, 0, "{stdout}{stderr}");
     assert!(out.join("paper-sinusoid/summary.json").is_file());
 }
+
+#[test]
+fn json_puts_the_result_alone_on_stdout_for_run_check_sweep_and_diagnose() {
+    let dir = tmp("verdict-json");
+    let parse = |what: &str, stdout: &str| -> serde_json::Value {
+        serde_json::from_str(stdout).unwrap_or_else(|e| panic!("{what}: {e}: {stdout}"))
+    };
+    let out = dir.join("run");
+    let (code, stdout, stderr) = tidebench_outside(&[
+        "run",
+        "--duration-s",
+        "300",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let said = parse("run", &stdout);
+    assert_eq!(said, json(&out.join("summary.json")));
+    assert!(
+        stderr.contains("ITSE"),
+        "the table goes to stderr: {stderr}"
+    );
+    let sc = pi_variant(
+        &dir,
+        "short.toml",
+        &[
+            ("duration_s = 1440.0", "duration_s = 60.0"),
+            ("transient_s = 240.0", "transient_s = 30.0"),
+        ],
+    );
+    let (code, stdout, stderr) = tidebench_outside(&[
+        "check",
+        sc.to_str().unwrap(),
+        "--json",
+        "--out",
+        dir.join("check").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let c = parse("check", &stdout);
+    assert_eq!(c["verdict"], "pass", "{c}");
+    assert_eq!(c["cases"][0]["case"], "PI (Table 3)");
+    let sweep = dir.join("sweep.toml");
+    let text = read(&crate::common::repo().join("scenarios/robustness.toml"))
+        .replace(
+            "../models/padova-flume.toml",
+            crate::common::repo()
+                .join("models/padova-flume.toml")
+                .to_str()
+                .unwrap(),
+        )
+        .replace("runs = 200", "runs = 2")
+        .replace("duration_s = 1440.0", "duration_s = 300.0");
+    std::fs::write(&sweep, text).unwrap();
+    let (code, stdout, stderr) = tidebench_outside(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--json",
+        "--out",
+        dir.join("sweep").to_str().unwrap(),
+    ]);
+    assert!(matches!(code, 0 | 1), "{stderr}");
+    let s = parse("sweep", &stdout);
+    assert_eq!(s["runs"], 2, "{s}");
+    let rec = dir.join("c.csv");
+    let (code, stdout, stderr) = tidebench_outside(&[
+        "conceal",
+        "--case",
+        "none",
+        "--duration-s",
+        "600",
+        "--out",
+        rec.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let hint = stdout
+        .lines()
+        .find(|l| l.contains("tidebench diagnose"))
+        .unwrap();
+    let columns = hint
+        .split("--columns '")
+        .nth(1)
+        .unwrap()
+        .trim_end_matches('\'');
+    let (code, stdout, stderr) = tidebench_outside(&[
+        "diagnose",
+        "--model",
+        "embedded:models/padova-flume.toml",
+        "--recording",
+        rec.to_str().unwrap(),
+        "--columns",
+        columns,
+        "--json",
+        "--out",
+        dir.join("diag").to_str().unwrap(),
+    ]);
+    assert!(matches!(code, 0 | 1 | 4), "{stderr}");
+    let d = parse("diagnose", &stdout);
+    assert_eq!(d, json(&dir.join("diag/report.json")));
+}
