@@ -77,6 +77,36 @@ pub fn exit_code(result: Result<Status, CliError>) -> ExitCode {
     ExitCode::from(code)
 }
 
+/// Each subcommand's exit statuses, shown at the end of its `--help` (and checked against the
+/// README's command table by a test).
+pub mod statuses {
+    /// `run`.
+    pub const RUN: &str = "Exit status: 0 done (with --strict: no verdict is fail); 1 with --strict, a verdict is fail; 2 bad input; 3 the run could not be made or written.";
+    /// `check`.
+    pub const CHECK: &str = "Exit status: 0 every threshold set holds; 1 a threshold is broken; 2 bad input (nothing runs); 3 a run could not be made or written.";
+    /// `latency`.
+    pub const LATENCY: &str = "Exit status: 0 measured; 2 bad input; 3 the measurement could not be made (a node, the network).";
+    /// `design`.
+    pub const DESIGN: &str = "Exit status: 0 done; 2 bad input; 3 the step test could not be made.";
+    /// `tune`.
+    pub const TUNE: &str = "Exit status: 0 the tuned scenario written; 2 bad input; 3 the tests could not be made or written.";
+    /// `diagnose`.
+    pub const DIAGNOSE: &str = "Exit status: 0 consistent; 1 missing physics named; 4 unexplained (a mismatch the library does not explain); 2 bad input; 3 the model cannot be simulated or the outputs not written.";
+    /// `conceal`.
+    pub const CONCEAL: &str =
+        "Exit status: 0 written; 2 bad input; 3 the recording could not be made or written.";
+    /// `sweep`.
+    pub const SWEEP: &str = "Exit status: 0 every gate holds (or none is set: ungated); 1 a gate is broken; 2 bad input; 3 a file could not be written.";
+    /// `sweep-merge`.
+    pub const SWEEP_MERGE: &str = "Exit status: 0 every gate holds (or none is set: ungated); 1 a gate is broken; 2 bad input (a missing or foreign share); 3 a file could not be written.";
+    /// `replay`.
+    pub const REPLAY: &str = "Exit status: 0 reproduced; 1 diverged or truncated; 2 bad input (a damaged recording, a foreign model); 3 the replay could not be made.";
+    /// `completions`.
+    pub const COMPLETIONS: &str = "Exit status: 0 printed; 2 an unknown shell.";
+    /// `shipped`.
+    pub const SHIPPED: &str = "Exit status: 0 listed or written; 3 a file could not be written.";
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
