@@ -77,21 +77,16 @@ fn main() -> Result<()> {
         .map(|v| v.iter().map(|x| x.log10()).collect())
         .collect();
     let labels = ["PI (SIMC)", "i-PI (rule)", "i-PI delay-aware"];
-    let chart = Chart {
-        title: "ITSE against level-probe delay, paper sinusoid, 1440 s",
-        x_label: "probe delay [s]",
-        y_label: "log10 ITSE [cm^2 s^2]",
-        series: labels
+    let chart = Chart::new(
+        "ITSE against level-probe delay, paper sinusoid, 1440 s",
+        "probe delay [s]",
+        "log10 ITSE [cm^2 s^2]",
+        labels
             .iter()
             .zip(&logs)
-            .map(|(n, y)| Series {
-                name: n,
-                x: &DELAYS_S,
-                y,
-                points: false,
-            })
+            .map(|(n, y)| Series::line(n, &DELAYS_S, y))
             .collect(),
-    };
+    );
     let stem: &Path = &root.join("docs/img/itse-vs-delay");
     let (svg, png) = render(&chart, stem)?;
     println!("wrote {} and {}", svg.display(), png.display());

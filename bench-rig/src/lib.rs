@@ -11,6 +11,7 @@
 //! - [`design`]: the i-PI tuning rule and the design check.
 //! - [`summary`]: a whole scenario, its verdicts and summary.json.
 //! - [`sweep`]: plant variations and seeds in parallel, partitions and their merge, quantile gates.
+//! - [`sweep_figure`]: the sweep's ITSE figure on a log axis, with its gates.
 //! - [`replay`]: re-run a controller on a recorded sensor stream, report the first divergence
 //!   (a damaged recording refused, a cut one "truncated"; a killed run's from `--scenario`).
 //! - [`report`]: report.html, its figures and the MCAP recordings.
@@ -39,6 +40,7 @@ pub mod run;
 pub mod scenario;
 pub mod summary;
 pub mod sweep;
+pub mod sweep_figure;
 pub mod transport;
 pub mod tune;
 pub mod verdict;

@@ -1,17 +1,40 @@
-//! The human-facing report of a scenario run: figures and report.html next to summary.json.
+//! The human-facing report of a scenario run: figures and report.html next to summary.json,
+//! drawn from the recordings the caller has read (each recording is read once per run, for the
+//! report and the MCAP alike).
 
 use crate::recording::column_name;
 use crate::scenario::Scenario;
 use crate::summary::Summary;
 use plant_emulator::Plant;
+use reports::columns::Columns;
 use reports::page::{self, ColumnNames, ControllerView, ReportError, RunReport, RunView};
 use std::path::Path;
 
-/// Writes the figures and report.html for a finished scenario run into `out_dir`.
+/// The recordings of a run, read: (recording file name as in the summary, its columns).
+pub type Recordings<'a> = [(&'a str, &'a Columns)];
+
+/// Reads every recording of `summary` from `out_dir` (for a caller that has not read them).
+pub fn read_recordings(
+    summary: &Summary,
+    out_dir: &Path,
+) -> Result<Vec<(String, Columns)>, ReportError> {
+    summary
+        .controllers
+        .iter()
+        .map(|c| {
+            let cols = Columns::read(&out_dir.join(&c.run.recording))?;
+            Ok((c.run.recording.clone(), cols))
+        })
+        .collect()
+}
+
+/// Writes the figures and report.html for a finished scenario run into `out_dir`, from
+/// `recordings` (one per controller of `summary`, by its recording file name).
 pub fn write(
     sc: &Scenario,
     plant: &Plant,
     summary: &Summary,
+    recordings: &Recordings<'_>,
     out_dir: &Path,
 ) -> Result<RunReport, ReportError> {
     let sensor = sc.file.scenario.controlled_sensor.get_ref();
@@ -24,6 +47,8 @@ pub fn write(
         measured: "y_cm".into(),
         error: "e_cm".into(),
         command: "u_steps".into(),
+        saturated: Some("saturated".into()),
+        f_hat: Some("f_hat_cm_per_s".into()),
         true_level: plant.truth_index_of_sensor(sensor).and_then(truth_col),
         crest: truth
             .iter()
@@ -35,6 +60,19 @@ pub fn write(
         .controllers
         .iter()
         .map(|c| {
+            let data = recordings
+                .iter()
+                .find(|(n, _)| *n == c.run.recording)
+                .map(|(_, d)| *d)
+                .ok_or_else(|| {
+                    ReportError::MissingRecording(c.run.name.clone(), c.run.recording.clone())
+                })?;
+            let estimates_f = sc
+                .file
+                .controllers
+                .iter()
+                .find(|s| s.name == c.run.name)
+                .is_some_and(|s| s.law_kind().is_model_free());
             let mut notes = Vec::new();
             if let Some(d) = &c.design_check {
                 notes.push(format!(
@@ -54,15 +92,17 @@ pub fn write(
             if let crate::run::Outcome::PlantUnhealthy { t_s, detail } | crate::run::Outcome::LinkFailed { t_s, detail } = &c.run.outcome {
                 notes.push(format!("stopped at t = {t_s} s: {detail}"));
             }
-            ControllerView {
+            Ok(ControllerView {
                 name: &c.run.name,
                 recording: &c.run.recording,
+                data,
+                estimates_f,
                 metrics: &c.run.metrics,
                 verdict: c.verdict_word(),
                 notes,
-            }
+            })
         })
-        .collect();
+        .collect::<Result<Vec<_>, ReportError>>()?;
     let view = RunView {
         title: &summary.scenario,
         subtitle: format!(

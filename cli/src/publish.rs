@@ -15,8 +15,12 @@ pub fn publish(
 ) -> Result<(), CliError> {
     let report_err = |e: String| CliError::Run(format!("report: {e}"));
     let plant = summary::plant_for(sc, fidelity).map_err(|e| report_err(e.to_string()))?;
-    let report =
-        bench_rig::report::write(sc, &plant, s, dir).map_err(|e| report_err(e.to_string()))?;
+    let recordings =
+        bench_rig::report::read_recordings(s, dir).map_err(|e| report_err(e.to_string()))?;
+    let read: Vec<(&str, &reports::columns::Columns)> =
+        recordings.iter().map(|(n, c)| (n.as_str(), c)).collect();
+    let report = bench_rig::report::write(sc, &plant, s, &read, dir)
+        .map_err(|e| report_err(e.to_string()))?;
     let mcaps = bench_rig::mcaps::write(sc, s, dir).map_err(report_err)?;
     for (name, st) in &mcaps {
         if st.non_finite > 0 || st.dropped_rows > 0 {

@@ -77,23 +77,13 @@ fn chart<'a>(
     a: &'a [f64],
     b: &'a [f64],
 ) -> Chart<'a> {
-    Chart {
+    Chart::new(
         title,
-        x_label: "log10(forcing period / s)",
+        "log10(forcing period / s)",
         y_label,
-        series: vec![
-            Series {
-                name: "two volumes",
-                x,
-                y: a,
-                points: false,
-            },
-            Series {
-                name: "Saint-Venant, 16 cells",
-                x,
-                y: b,
-                points: false,
-            },
+        vec![
+            Series::line("two volumes", x, a),
+            Series::line("Saint-Venant, 16 cells", x, b),
         ],
-    }
+    )
 }

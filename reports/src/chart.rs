@@ -1,9 +1,33 @@
 //! Line and scatter charts of a run, written as SVG and PNG (plotters). Long series are
-//! decimated by min/max bucketing, which keeps every peak a reader would look for.
+//! decimated (`decimate`: a line keeps the min and max of each bucket, every peak a reader would
+//! look for; a scatter one point per few pixels), so a figure's size and drawing time do not grow
+//! with the run's length. Axes are linear or logarithmic; a vertical axis may be fixed (a zoom,
+//! lines leave the frame beyond it), spans of the horizontal axis shaded (e.g. saturation).
+//! `render_all` draws several charts on scoped threads.
 
-use plotters::coord::Shift;
+mod axis;
+mod decimate;
+mod draw;
+pub mod style;
+
+pub use axis::{MAX_AXIS_ABS, MIN_AXIS_SPAN_REL};
+pub use decimate::{decimate, decimate_path, decimate_scatter};
+pub use style::Style;
+
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
+
+/// How a series is drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mark {
+    /// A line in abscissa order (a signal against time), min/max decimated per bucket.
+    Line,
+    /// Points (a scatter), one kept per cell of [`SCATTER_CELLS`].
+    Points,
+    /// A line in point order through the plane (a state against another, e.g. velocity-stage),
+    /// a point kept where it enters another cell of [`SCATTER_CELLS`].
+    Path,
+}
 
 /// One series of a chart.
 pub struct Series<'a> {
@@ -13,8 +37,56 @@ pub struct Series<'a> {
     pub x: &'a [f64],
     /// Ordinates, one per abscissa, in the unit of the chart's `y_label`.
     pub y: &'a [f64],
-    /// Draw points instead of a line (for scatter plots such as velocity-stage).
-    pub points: bool,
+    /// How the points are drawn (and decimated).
+    pub mark: Mark,
+    /// Colour, width and dash; `None`: the palette's colour of the series' position.
+    pub style: Option<Style>,
+}
+
+impl<'a> Series<'a> {
+    /// A line in the palette's colour of its position.
+    pub fn line(name: &'a str, x: &'a [f64], y: &'a [f64]) -> Series<'a> {
+        Series {
+            name,
+            x,
+            y,
+            mark: Mark::Line,
+            style: None,
+        }
+    }
+
+    /// A scatter of points in the palette's colour of its position.
+    pub fn scatter(name: &'a str, x: &'a [f64], y: &'a [f64]) -> Series<'a> {
+        Series {
+            mark: Mark::Points,
+            ..Series::line(name, x, y)
+        }
+    }
+
+    /// A path through the plane in the palette's colour of its position.
+    pub fn path(name: &'a str, x: &'a [f64], y: &'a [f64]) -> Series<'a> {
+        Series {
+            mark: Mark::Path,
+            ..Series::line(name, x, y)
+        }
+    }
+
+    /// The same series in `style`.
+    pub fn styled(self, style: Style) -> Series<'a> {
+        Series {
+            style: Some(style),
+            ..self
+        }
+    }
+}
+
+/// Spans of the horizontal axis shaded behind the series, with their legend entry.
+pub struct Shading<'a> {
+    /// Legend entry, e.g. `command limited (saturated)`.
+    pub label: &'a str,
+    /// `(from, to)` in the horizontal axis' unit; drawn in bins of about two pixels, each as
+    /// dark as the share of its time the spans cover.
+    pub spans: Vec<(f64, f64)>,
 }
 
 /// A chart: title, axis labels with units, series.
@@ -25,8 +97,51 @@ pub struct Chart<'a> {
     pub x_label: &'a str,
     /// Vertical axis label with its unit, e.g. `level [cm]`.
     pub y_label: &'a str,
-    /// The series drawn, in legend order (colours cycle after six).
+    /// The series drawn, in legend order; the last is drawn on top.
     pub series: Vec<Series<'a>>,
+    /// Logarithmic horizontal axis (non-positive values are not drawn).
+    pub x_log: bool,
+    /// Logarithmic vertical axis (non-positive values are not drawn).
+    pub y_log: bool,
+    /// The vertical axis fixed to `(lo, hi)` (a zoom): a line beyond it leaves the frame.
+    pub y_range: Option<(f64, f64)>,
+    /// Spans of the horizontal axis shaded behind the series.
+    pub shaded: Option<Shading<'a>>,
+    /// The horizontal axis' tick labels from their value (e.g. a percentile from 1/(1-q)).
+    pub x_ticks: Option<fn(f64) -> String>,
+}
+
+impl<'a> Chart<'a> {
+    /// A chart on linear axes fitted to its series, nothing shaded.
+    pub fn new(
+        title: &'a str,
+        x_label: &'a str,
+        y_label: &'a str,
+        series: Vec<Series<'a>>,
+    ) -> Chart<'a> {
+        Chart {
+            title,
+            x_label,
+            y_label,
+            series,
+            x_log: false,
+            y_log: false,
+            y_range: None,
+            shaded: None,
+            x_ticks: None,
+        }
+    }
+}
+
+/// The tick label of a percentile axis whose value is 1/(1-q) (HdrHistogram's percentile
+/// plot): 10 is `90%`, 100 `99%`, 1000 `99.9%`.
+pub fn percentile_tick(inverse_tail: f64) -> String {
+    if inverse_tail.is_nan() || inverse_tail < 1.0 {
+        return String::new();
+    }
+    let pct = 100.0 * (1.0 - 1.0 / inverse_tail);
+    let s = format!("{pct:.4}");
+    format!("{}%", s.trim_end_matches('0').trim_end_matches('.'))
 }
 
 /// Failure to draw or write a chart.
@@ -39,224 +154,128 @@ pub struct ChartError {
     pub message: String,
 }
 
-const COLOURS: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 103, 189),
-    RGBColor(255, 127, 14),
-    RGBColor(23, 190, 207),
-];
+/// What [`render_text`] wrote.
+#[derive(Clone, Debug)]
+pub struct Rendered {
+    /// `<stem>.svg`.
+    pub svg: PathBuf,
+    /// `<stem>.png`.
+    pub png: PathBuf,
+    /// The SVG's text (to inline in a page without reading it back).
+    pub svg_text: String,
+}
 
 /// Size of every figure, pixels.
 pub const SIZE: (u32, u32) = (960, 420);
-/// Points per series after decimation.
-pub const MAX_POINTS: usize = 2400;
+/// Points per line after decimation: a minimum and a maximum per pixel column of the plot.
+pub const MAX_POINTS: usize = 1800;
+/// Cells of the grid a scatter keeps one point per (3 pixels square).
+pub const SCATTER_CELLS: (usize, usize) = (SIZE.0 as usize / 3, SIZE.1 as usize / 3);
 
-/// At most `max` points per series, keeping the min and max of each bucket (in time order).
-pub fn decimate(x: &[f64], y: &[f64], max: usize) -> Vec<(f64, f64)> {
-    let n = x.len().min(y.len());
-    let pts: Vec<(f64, f64)> = (0..n)
-        .filter(|&i| x[i].is_finite() && y[i].is_finite())
-        .map(|i| (x[i], y[i]))
-        .collect();
-    if pts.len() <= max || max < 4 {
-        return pts;
-    }
-    let buckets = max / 2;
-    let per = pts.len().div_ceil(buckets);
-    let mut out = Vec::with_capacity(max);
-    for chunk in pts.chunks(per) {
-        let (mut lo, mut hi) = (0, 0);
-        for (i, p) in chunk.iter().enumerate() {
-            if p.1 < chunk[lo].1 {
-                lo = i;
-            }
-            if p.1 > chunk[hi].1 {
-                hi = i;
-            }
-        }
-        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
-        out.push(chunk[a]);
-        if b != a {
-            out.push(chunk[b]);
-        }
-    }
-    out
-}
+/// Cells of the grid a path keeps a point per entry into (2 pixels square).
+pub const PATH_CELLS: (usize, usize) = (SIZE.0 as usize / 2, SIZE.1 as usize / 2);
 
-/// The largest magnitude an axis may reach: plotters draws a range of 1e200 and fails on one of
-/// 1e250 (and hangs on an infinite one); a run's figure beyond 1e100 of its unit shows a number
-/// gone wrong, not a measurement.
-pub const MAX_AXIS_ABS: f64 = 1e100;
-/// The finest span an axis may have relative to its magnitude (a few ulps of an f64).
-pub const MIN_AXIS_SPAN_REL: f64 = 1e-15;
-/// The smallest padding of an axis whose values are all equal (or almost).
-const MIN_PAD: f64 = 1e-12;
+/// The points drawn, per series.
+type Prepared = Vec<Vec<(f64, f64)>>;
 
-/// The padded range of `vals` (finite values only; none: `0..1`), or, when no axis can show
-/// it, the bare extremes for the "out of range" panel.
-fn range(vals: impl Iterator<Item = f64>) -> Axis {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for v in vals {
-        lo = lo.min(v);
-        hi = hi.max(v);
-    }
-    if !lo.is_finite() || !hi.is_finite() {
-        return Ok((0.0, 1.0));
-    }
-    let (a, b) = if hi - lo < 1e-12 {
-        let d = if lo.abs() > 0.0 {
-            (0.01 * lo.abs()).max(MIN_PAD)
-        } else {
-            1.0
-        };
-        (lo - d, hi + d)
-    } else {
-        let pad = 0.05 * (hi - lo);
-        (lo - pad, hi + pad)
+fn prepare(c: &Chart<'_>) -> Prepared {
+    let keep = |p: &(f64, f64)| (!c.x_log || p.0 > 0.0) && (!c.y_log || p.1 > 0.0);
+    let of = |m: Mark| -> Vec<(&[f64], &[f64])> {
+        c.series
+            .iter()
+            .filter(|s| s.mark == m)
+            .map(|s| (s.x, s.y))
+            .collect()
     };
-    let magnitude = a.abs().max(b.abs());
-    let drawable = lo.abs().max(hi.abs()) <= MAX_AXIS_ABS && b - a >= MIN_AXIS_SPAN_REL * magnitude;
-    if drawable {
-        Ok((a, b))
-    } else {
-        Err((lo, hi))
-    }
-}
-
-type Axis = Result<(f64, f64), (f64, f64)>;
-
-/// What the "out of range" panel says: each axis no figure can show, with its extremes.
-fn out_of_range_note(c: &Chart<'_>, x: Axis, y: Axis) -> String {
-    let say = |label: &str, r: Axis| {
-        r.err()
-            .map(|(lo, hi)| format!("{label} from {lo:.3e} to {hi:.3e}"))
-    };
-    let parts: Vec<String> = [say(c.x_label, x), say(c.y_label, y)]
-        .into_iter()
-        .flatten()
-        .collect();
-    format!("out of range: {}", parts.join(", "))
-}
-
-fn draw_note<DB: DrawingBackend>(
-    root: DrawingArea<DB, Shift>,
-    c: &Chart<'_>,
-    note: &str,
-) -> Result<(), String> {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
-    root.fill(&WHITE).map_err(e)?;
-    let root = root.titled(c.title, ("sans-serif", 20)).map_err(e)?;
-    let (w, h) = root.dim_in_pixel();
-    root.draw(&Rectangle::new(
-        [(8, 8), (w as i32 - 8, h as i32 - 8)],
-        RGBColor(214, 39, 40).stroke_width(2),
-    ))
-    .map_err(e)?;
-    let style = TextStyle::from(("sans-serif", 16).into_font()).pos(
-        plotters::style::text_anchor::Pos::new(
-            plotters::style::text_anchor::HPos::Center,
-            plotters::style::text_anchor::VPos::Center,
-        ),
-    );
-    root.draw_text(note, &style, (w as i32 / 2, h as i32 / 2))
-        .map_err(e)?;
-    root.present().map_err(e)?;
-    Ok(())
-}
-
-fn draw<DB: DrawingBackend>(
-    root: DrawingArea<DB, Shift>,
-    c: &Chart<'_>,
-    data: &[Vec<(f64, f64)>],
-) -> Result<(), String> {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
-    let x = range(data.iter().flatten().map(|p| p.0));
-    let y = range(data.iter().flatten().map(|p| p.1));
-    let (Ok((x0, x1)), Ok((y0, y1))) = (x, y) else {
-        return draw_note(root, c, &out_of_range_note(c, x, y));
-    };
-    root.fill(&WHITE).map_err(e)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(c.title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(42)
-        .y_label_area_size(72)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc(c.x_label)
-        .y_desc(c.y_label)
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(e)?;
-    for (k, (s, pts)) in c.series.iter().zip(data).enumerate() {
-        let colour = COLOURS[k % COLOURS.len()];
-        let anno = if s.points {
-            chart
-                .draw_series(pts.iter().map(|p| Circle::new(*p, 1, colour.filled())))
-                .map_err(e)?
-        } else {
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(1)))
-                .map_err(e)?
-        };
-        anno.label(s.name).legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
-        });
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(e)?;
-    root.present().map_err(e)?;
-    Ok(())
+    let mut scattered = decimate_scatter(&of(Mark::Points), SCATTER_CELLS).into_iter();
+    let mut paths = decimate_path(&of(Mark::Path), PATH_CELLS).into_iter();
+    c.series
+        .iter()
+        .map(|s| {
+            let pts = match s.mark {
+                Mark::Points => scattered.next().unwrap_or_default(),
+                Mark::Path => paths.next().unwrap_or_default(),
+                Mark::Line => decimate(s.x, s.y, MAX_POINTS),
+            };
+            pts.into_iter().filter(keep).collect()
+        })
+        .collect()
 }
 
 /// Writes `<stem>.svg` and `<stem>.png`; returns both paths.
 pub fn render(c: &Chart<'_>, stem: &Path) -> Result<(PathBuf, PathBuf), ChartError> {
+    render_text(std::slice::from_ref(c), stem).map(|r| (r.svg, r.png))
+}
+
+/// Writes `<stem>.svg` and `<stem>.png` of `panels` stacked top to bottom, each [`SIZE`];
+/// returns both paths and the SVG's text.
+pub fn render_text(panels: &[Chart<'_>], stem: &Path) -> Result<Rendered, ChartError> {
+    let title = panels.first().map_or("", |c| c.title);
     let err = |message: String| ChartError {
-        title: c.title.to_string(),
+        title: title.to_string(),
         message,
     };
-    let data: Vec<Vec<(f64, f64)>> = c
-        .series
-        .iter()
-        .map(|s| {
-            if s.points {
-                decimate(s.x, s.y, 4 * MAX_POINTS)
-            } else {
-                decimate(s.x, s.y, MAX_POINTS)
-            }
-        })
-        .collect();
+    let data: Vec<Prepared> = panels.iter().map(prepare).collect();
+    let size = (SIZE.0, SIZE.1 * panels.len().max(1) as u32);
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
-    draw(SVGBackend::new(&svg, SIZE).into_drawing_area(), c, &data).map_err(err)?;
-    draw(BitMapBackend::new(&png, SIZE).into_drawing_area(), c, &data).map_err(err)?;
-    Ok((svg, png))
+    let mut svg_text = String::new();
+    let area = SVGBackend::with_string(&mut svg_text, size).into_drawing_area();
+    draw_panels(area, panels, &data).map_err(err)?;
+    std::fs::write(&svg, &svg_text).map_err(|e| err(format!("{}: {e}", svg.display())))?;
+    let area = BitMapBackend::new(&png, size).into_drawing_area();
+    draw_panels(area, panels, &data).map_err(err)?;
+    Ok(Rendered { svg, png, svg_text })
+}
+
+fn draw_panels<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    panels: &[Chart<'_>],
+    data: &[Prepared],
+) -> Result<(), String> {
+    let areas = root.split_evenly((panels.len().max(1), 1));
+    for ((c, d), area) in panels.iter().zip(data).zip(areas) {
+        draw::draw(area, c, d)?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// A figure to draw: its panels (top to bottom) and the stem of its files.
+pub type Figure<'a> = (Vec<Chart<'a>>, PathBuf);
+
+/// [`render_text`] of every figure, on as many scoped threads as the machine has cores (at
+/// most one per figure); the results in the order of `figures`.
+pub fn render_all(figures: &[Figure<'_>]) -> Vec<Result<Rendered, ChartError>> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let workers = cores.min(figures.len()).max(1);
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut done: Vec<(usize, Result<Rendered, ChartError>)> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..workers)
+            .map(|_| {
+                s.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some((panels, stem)) = figures.get(i) else {
+                            return mine;
+                        };
+                        mine.push((i, render_text(panels, stem)));
+                    }
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_default())
+            .collect()
+    });
+    done.sort_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, r)| r).collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn decimation_keeps_the_extremes_and_the_bound() {
-        let x: Vec<f64> = (0..100_000).map(|i| i as f64).collect();
-        let mut y: Vec<f64> = x.iter().map(|t| (t * 0.001).sin()).collect();
-        y[54_321] = 9.0;
-        y[12_345] = -9.0;
-        let d = decimate(&x, &y, 1000);
-        assert!(d.len() <= 1000);
-        assert!(d.iter().any(|p| p.1 == 9.0) && d.iter().any(|p| p.1 == -9.0));
-        assert!(d.windows(2).all(|w| w[0].0 < w[1].0), "time order kept");
-    }
 
     /// Renders one series in a thread; None when it has not finished after 60 s (a hang).
     fn render_within_a_minute(y: [f64; 2], tag: &str) -> Option<String> {
@@ -266,17 +285,12 @@ mod tests {
         let s = stem.clone();
         std::thread::spawn(move || {
             let x = [0.0, 1.0];
-            let c = Chart {
-                title: "level",
-                x_label: "t [min]",
-                y_label: "level [cm]",
-                series: vec![Series {
-                    name: "y",
-                    x: &x,
-                    y: &y,
-                    points: false,
-                }],
-            };
+            let c = Chart::new(
+                "level",
+                "t [min]",
+                "level [cm]",
+                vec![Series::line("y", &x, &y)],
+            );
             let _ = tx.send(render(&c, &s).map_err(|e| e.to_string()));
         });
         let r = rx.recv_timeout(std::time::Duration::from_secs(60)).ok()?;
@@ -306,11 +320,5 @@ mod tests {
             let svg = render_within_a_minute(y, tag).unwrap_or_else(|| panic!("{tag}: hung"));
             assert!(!svg.contains("out of range"), "{tag}");
         }
-    }
-
-    #[test]
-    fn decimation_skips_non_finite_points() {
-        let d = decimate(&[0.0, 1.0, 2.0], &[1.0, f64::NAN, 3.0], 10);
-        assert_eq!(d, vec![(0.0, 1.0), (2.0, 3.0)]);
     }
 }

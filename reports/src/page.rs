@@ -1,12 +1,22 @@
-//! The one-page HTML report of a run and its figures: reference and level, tracking error,
-//! command and weir position, and the velocity-stage plot at the inlet with the flood/ebb peak
-//! ratio ps. The page inlines its SVG figures (it opens with nothing else beside it) and links the
-//! PNG copies, the recordings and summary.json.
+//! The one-page HTML report of a run and its figures: reference and level, tracking error (the
+//! whole run and zoomed after the transient), per controller its command with the periods it was
+//! limited shaded (and F-hat for the model-free ones), weir position, and the velocity-stage plot
+//! at the inlet with the flood/ebb peak ratio ps. Every controller has one colour in every
+//! figure (its position in the run); the reference is black, dashed, drawn on top. The page
+//! inlines its SVG figures (it opens with nothing else beside it) and links the PNG copies, the
+//! recordings and summary.json. The recordings come read (`ControllerView::data`): the report
+//! reads no CSV.
 
-use crate::chart::{self, Chart, ChartError, Series};
+mod figures;
+mod html;
+mod latency;
+#[cfg(test)]
+mod tests_figures;
+mod velocity;
+
+use crate::chart::{self, ChartError};
 use crate::columns::{Columns, ColumnsError};
 use crate::TrackingMetrics;
-use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 /// Names of the recording columns the figures use (the bench knows them; this crate does not).
@@ -22,6 +32,10 @@ pub struct ColumnNames {
     pub error: String,
     /// Command sent to the weir drive, steps.
     pub command: String,
+    /// 1 where the command was limited (rate or range), else 0.
+    pub saturated: Option<String>,
+    /// The model-free controllers' estimate F-hat of the ultra-local model's F, cm/s.
+    pub f_hat: Option<String>,
     /// Noise-free controlled level, if the recording has one.
     pub true_level: Option<String>,
     /// Weir crest travel, mm.
@@ -36,6 +50,10 @@ pub struct ControllerView<'a> {
     pub name: &'a str,
     /// Recording file name, relative to the output folder.
     pub recording: &'a str,
+    /// The recording, already read (the caller reads each recording once).
+    pub data: &'a Columns,
+    /// The controller estimates the ultra-local model's F (the i-PI family): its F-hat is drawn.
+    pub estimates_f: bool,
     /// The run's tracking metrics, shown in its row of the table.
     pub metrics: &'a TrackingMetrics,
     /// Outcome of the threshold checks: `pass`, `FAIL` (also the cell's CSS class) or `-`.
@@ -96,6 +114,9 @@ pub enum ReportError {
         #[source]
         source: std::io::Error,
     },
+    /// The caller passed no recording for a controller: (controller, recording file name).
+    #[error("controller {0}: its recording {1} was not passed to the report")]
+    MissingRecording(String, String),
     /// A recording lacks a column the figures need: (recording, column).
     #[error("recording {0}: no column `{1}`")]
     MissingColumn(String, String),
@@ -117,19 +138,10 @@ pub fn peak_ratio(t: &[f64], q: &[f64], transient_s: f64) -> f64 {
     }
 }
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
 /// Writes the figures and `report.html` into `out_dir`.
 pub fn write_run_report(out_dir: &Path, view: &RunView<'_>) -> Result<RunReport, ReportError> {
     let cols = &view.columns;
-    let mut recs = Vec::new();
     for c in &view.controllers {
-        let r = Columns::read(&out_dir.join(c.recording))?;
         for needed in [
             &cols.t,
             &cols.reference,
@@ -137,280 +149,38 @@ pub fn write_run_report(out_dir: &Path, view: &RunView<'_>) -> Result<RunReport,
             &cols.error,
             &cols.command,
         ] {
-            if r.get(needed).is_none() {
+            if c.data.get(needed).is_none() {
                 return Err(ReportError::MissingColumn(
                     c.recording.to_string(),
                     needed.clone(),
                 ));
             }
         }
-        recs.push(r);
     }
-    let minutes: Vec<Vec<f64>> = recs
-        .iter()
-        .map(|r| {
-            r.get(&cols.t)
-                .unwrap_or(&[])
-                .iter()
-                .map(|t| t / 60.0)
-                .collect()
-        })
-        .collect();
-    let get = |r: &Columns, name: &Option<String>| {
-        name.as_ref().and_then(|n| r.get(n)).map(|v| v.to_vec())
-    };
-    let mut figures = Vec::new();
+    let traces = figures::Traces::of(view);
+    let (figs, ps) = figures::all(view, &traces, out_dir);
+    let mut written = Vec::new();
     let mut inline = Vec::new();
-    let mut add = |chart: Chart<'_>, stem: &str| -> Result<(), ReportError> {
-        let (svg, png) = chart::render(&chart, &out_dir.join(stem))?;
-        let text = std::fs::read_to_string(&svg).map_err(|source| ReportError::Io {
-            path: svg.display().to_string(),
-            source,
-        })?;
-        inline.push((stem.to_string(), text));
-        figures.push(svg);
-        figures.push(png);
-        Ok(())
-    };
-
-    // Reference and level.
-    let names: Vec<String> = view
-        .controllers
-        .iter()
-        .map(|c| format!("y, {}", c.name))
-        .collect();
-    let levels: Vec<Vec<f64>> = recs
-        .iter()
-        .map(|r| {
-            get(r, &cols.true_level)
-                .unwrap_or_else(|| r.get(&cols.measured).unwrap_or(&[]).to_vec())
-        })
-        .collect();
-    let mut series = vec![Series {
-        name: "reference yr",
-        x: &minutes[0],
-        y: recs[0].get(&cols.reference).unwrap_or(&[]),
-        points: false,
-    }];
-    for (i, n) in names.iter().enumerate() {
-        series.push(Series {
-            name: n,
-            x: &minutes[i],
-            y: &levels[i],
-            points: false,
-        });
+    for ((_, stem), r) in figs.iter().zip(chart::render_all(&figs)) {
+        let r = r?;
+        let name = stem
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        inline.push((name, r.svg_text));
+        written.push(r.svg);
+        written.push(r.png);
     }
-    let level_label = if cols.true_level.is_some() {
-        "level at the inlet, noise-free [cm]"
-    } else {
-        "measured level [cm]"
-    };
-    add(
-        Chart {
-            title: "Reference and level",
-            x_label: "t [min]",
-            y_label: level_label,
-            series,
-        },
-        "level",
-    )?;
-
-    // Tracking error.
-    let series = recs
-        .iter()
-        .enumerate()
-        .map(|(i, r)| Series {
-            name: view.controllers[i].name,
-            x: &minutes[i],
-            y: r.get(&cols.error).unwrap_or(&[]),
-            points: false,
-        })
-        .collect();
-    add(
-        Chart {
-            title: "Tracking error e = yr - y (measured)",
-            x_label: "t [min]",
-            y_label: "e [cm]",
-            series,
-        },
-        "error",
-    )?;
-
-    // Command and weir position.
-    let crest: Vec<Option<Vec<f64>>> = recs.iter().map(|r| get(r, &cols.crest)).collect();
-    let steps: Vec<Vec<f64>> = recs
-        .iter()
-        .map(|r| r.get(&cols.command).unwrap_or(&[]).to_vec())
-        .collect();
-    let series = recs
-        .iter()
-        .enumerate()
-        .map(|(i, _)| Series {
-            name: view.controllers[i].name,
-            x: &minutes[i],
-            y: crest[i].as_deref().unwrap_or(&steps[i]),
-            points: false,
-        })
-        .collect();
-    let y_label = if cols.crest.is_some() {
-        "weir crest travel [mm]"
-    } else {
-        "command u [steps]"
-    };
-    add(
-        Chart {
-            title: "Weir position",
-            x_label: "t [min]",
-            y_label,
-            series,
-        },
-        "weir",
-    )?;
-
-    // Velocity-stage at the inlet.
-    let mut ps = Vec::new();
-    if let Some(flow_col) = &cols.inlet_flow {
-        let area = view.inlet_area_m2.unwrap_or(f64::NAN);
-        let scale = if area.is_finite() && area > 0.0 {
-            1e-3 / area * 100.0
-        } else {
-            1.0
-        };
-        let unit = if scale != 1.0 {
-            "inlet velocity [cm/s]"
-        } else {
-            "inlet flow [L/s]"
-        };
-        let mut xs = Vec::new();
-        let mut vs = Vec::new();
-        for (i, r) in recs.iter().enumerate() {
-            let t = r.get(&cols.t).unwrap_or(&[]);
-            let Some(q) = r.get(flow_col) else { continue };
-            let keep: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= view.transient_s).collect();
-            xs.push(keep.iter().map(|&k| levels[i][k]).collect::<Vec<f64>>());
-            vs.push(keep.iter().map(|&k| q[k] * scale).collect::<Vec<f64>>());
-            ps.push((
-                view.controllers[i].name.to_string(),
-                peak_ratio(t, q, view.transient_s),
-            ));
-        }
-        let labels: Vec<String> = ps
-            .iter()
-            .map(|(n, p)| format!("{n} (ps = {p:.3})"))
-            .collect();
-        let series = (0..xs.len())
-            .map(|i| Series {
-                name: &labels[i],
-                x: &xs[i],
-                y: &vs[i],
-                points: true,
-            })
-            .collect();
-        add(
-            Chart {
-                title: "Velocity-stage at the inlet (after the transient)",
-                x_label: level_label,
-                y_label: unit,
-                series,
-            },
-            "velocity-stage",
-        )?;
-    }
-
-    // Round-trip percentiles of HIL runs.
-    if !view.latency.is_empty() {
-        let xs: Vec<Vec<f64>> = view
-            .latency
-            .iter()
-            .map(|(_, p)| p.iter().map(|q| q.0).collect())
-            .collect();
-        let ys: Vec<Vec<f64>> = view
-            .latency
-            .iter()
-            .map(|(_, p)| p.iter().map(|q| q.1).collect())
-            .collect();
-        let series = view
-            .latency
-            .iter()
-            .enumerate()
-            .map(|(i, (n, _))| Series {
-                name: n,
-                x: &xs[i],
-                y: &ys[i],
-                points: false,
-            })
-            .collect();
-        add(
-            Chart {
-                title: "Sensor-to-command round trip (percentile distribution)",
-                x_label: "percentile in nines: 0.3 = p50, 1 = p90, 2 = p99, 3 = p99.9, 4 = max",
-                y_label: "round trip [us]",
-                series,
-            },
-            "latency",
-        )?;
-    }
-
-    // The page.
-    let mut h = String::new();
-    let _ = write!(
-        h,
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title>\n<style>\
-         body{{font-family:sans-serif;margin:2em auto;max-width:1000px;color:#222}}\
-         table{{border-collapse:collapse;font-size:0.9em}}td,th{{border:1px solid #ccc;padding:3px 8px;text-align:right}}\
-         th:first-child,td:first-child{{text-align:left}}.pass{{color:#1a7f37;font-weight:bold}}.FAIL{{color:#c00;font-weight:bold}}\
-         figure{{margin:1.5em 0}}figcaption{{font-size:0.85em;color:#555}}svg{{max-width:100%;height:auto}}</style></head><body>\n\
-         <h1>{}</h1>\n<p>{}</p>\n",
-        esc(view.title),
-        esc(view.title),
-        esc(&view.subtitle)
-    );
-    h.push_str("<table><tr><th>controller</th><th>ITSE [cm² s²]</th><th>ISE [cm² s]</th><th>IAE [cm s]</th><th>ITAE [cm s²]</th><th>RMS e [cm]</th><th>max |e| [cm]</th><th>max |e| after transient [cm]</th><th>TV(u) [steps]</th><th>reversals</th><th>ps</th><th>verdict</th></tr>\n");
-    for c in &view.controllers {
-        let m = c.metrics;
-        let p = ps
-            .iter()
-            .find(|(n, _)| n == c.name)
-            .map(|(_, p)| format!("{p:.3}"))
-            .unwrap_or_else(|| "-".into());
-        let _ = writeln!(
-            h,
-            "<tr><td>{}</td><td>{:.1}</td><td>{:.4}</td><td>{:.3}</td><td>{:.1}</td><td>{:.4}</td><td>{:.4}</td><td>{:.4}</td><td>{:.0}</td><td>{}</td><td>{p}</td><td class=\"{}\">{}</td></tr>",
-            esc(c.name), m.itse_cm2_s2, m.ise_cm2_s, m.iae_cm_s, m.itae_cm_s2, m.rms_error_cm, m.max_abs_error_cm,
-            m.max_abs_error_after_transient_cm, m.tv_u_steps, m.reversals, esc(c.verdict), esc(c.verdict)
-        );
-    }
-    h.push_str("</table>\n<ul>\n");
-    for c in &view.controllers {
-        for n in &c.notes {
-            let _ = writeln!(h, "<li><b>{}</b>: {}</li>", esc(c.name), esc(n));
-        }
-    }
-    h.push_str("</ul>\n");
-    for (stem, svg) in &inline {
-        let body = svg.find("<svg").map(|i| &svg[i..]).unwrap_or(svg);
-        let _ = writeln!(h, "<figure>{body}<figcaption><a href=\"{stem}.png\">{stem}.png</a> · <a href=\"{stem}.svg\">{stem}.svg</a></figcaption></figure>");
-    }
-    h.push_str("<p>");
-    for c in &view.controllers {
-        let _ = write!(
-            h,
-            "<a href=\"{}\">{}</a> · ",
-            esc(c.recording),
-            esc(c.recording)
-        );
-    }
-    h.push_str("<a href=\"summary.json\">summary.json</a></p>\n");
-    for l in &view.footer_lines {
-        let _ = writeln!(h, "<p>{}</p>", esc(l));
-    }
-    h.push_str("</body></html>\n");
     let html = out_dir.join("report.html");
-    std::fs::write(&html, h).map_err(|source| ReportError::Io {
+    std::fs::write(&html, html::page(view, &ps, &inline)).map_err(|source| ReportError::Io {
         path: html.display().to_string(),
         source,
     })?;
-    Ok(RunReport { html, figures, ps })
+    Ok(RunReport {
+        html,
+        figures: written,
+        ps,
+    })
 }
 
 #[cfg(test)]

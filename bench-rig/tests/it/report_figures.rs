@@ -1,5 +1,6 @@
 //! Every figure type of the run report is rendered for a shipped scenario and the files are
 //! valid: each PNG decodes, each SVG parses as XML, report.html references only files that exist.
+//! The report draws from the recordings read once by the caller.
 
 use bench_rig::scenario;
 use bench_rig::summary::{plant_for, run_scenario};
@@ -12,8 +13,19 @@ fn report_of_the_ebb_tide_renders_valid_png_svg_and_html() {
     let out = std::env::temp_dir().join(format!("tidebench-report-{}", std::process::id()));
     let summary = run_scenario(&sc, &out, None).unwrap();
     let plant = plant_for(&sc, None).unwrap();
-    let report = bench_rig::report::write(&sc, &plant, &summary, &out).unwrap();
-    for stem in ["level", "error", "weir", "velocity-stage"] {
+    let recordings = bench_rig::report::read_recordings(&summary, &out).unwrap();
+    let read: Vec<(&str, &reports::columns::Columns)> =
+        recordings.iter().map(|(n, c)| (n.as_str(), c)).collect();
+    let report = bench_rig::report::write(&sc, &plant, &summary, &read, &out).unwrap();
+    for stem in [
+        "level",
+        "error",
+        "error-after-transient",
+        "command-pi-table-3",
+        "command-i-pi-rule",
+        "weir",
+        "velocity-stage",
+    ] {
         for ext in ["svg", "png"] {
             assert!(
                 report.figures.contains(&out.join(format!("{stem}.{ext}"))),
@@ -31,7 +43,9 @@ fn report_of_the_ebb_tide_renders_valid_png_svg_and_html() {
                     .unwrap_or_else(|e| panic!("{}: {e}", f.display()));
                 let mut buf = vec![0; reader.output_buffer_size()];
                 let info = reader.next_frame(&mut buf).unwrap();
-                assert_eq!((info.width, info.height), reports::chart::SIZE);
+                // one panel, or the command above F-hat
+                let (w, h) = reports::chart::SIZE;
+                assert!(info.width == w && [h, 2 * h].contains(&info.height));
                 // Not a blank canvas: some pixels are not white.
                 assert!(
                     buf.chunks(3).any(|p| p != [255, 255, 255]),

@@ -92,52 +92,8 @@ pub fn write_sweep_summary(
             sp.controller, sp.metric, sp.p50, sp.p95, sp.max, sp.completed
         );
     }
-    // ITSE of every run against the first varied parameter's factor, per controller.
-    if !s.parameters.is_empty() {
-        let xs: Vec<Vec<f64>> = sc
-            .file
-            .controllers
-            .iter()
-            .map(|_| s.results.iter().map(|r| r.factors[0]).collect())
-            .collect();
-        let ys: Vec<Vec<f64>> = sc
-            .file
-            .controllers
-            .iter()
-            .map(|c| {
-                s.results
-                    .iter()
-                    .map(|r| {
-                        r.controllers
-                            .iter()
-                            .find(|f| f.controller == c.name)
-                            .map(|f| f.itse_cm2_s2)
-                            .unwrap_or(f64::NAN)
-                    })
-                    .collect()
-            })
-            .collect();
-        let series = sc
-            .file
-            .controllers
-            .iter()
-            .enumerate()
-            .map(|(i, c)| reports::chart::Series {
-                name: &c.name,
-                x: &xs[i],
-                y: &ys[i],
-                points: true,
-            })
-            .collect();
-        let x_label = format!("factor on {}", s.parameters[0]);
-        let chart = reports::chart::Chart {
-            title: "ITSE of every run of the sweep",
-            x_label: &x_label,
-            y_label: "ITSE [cm² s²]",
-            series,
-        };
-        reports::chart::render(&chart, &dir.join("sweep-itse")).map_err(CliError::run)?;
-    }
+    // ITSE of every run against the first varied parameter's factor, with the ITSE gates
+    bench_rig::sweep_figure::write(sc, s, dir).map_err(CliError::run)?;
     let mut failed = false;
     for g in &s.gates {
         println!(
