@@ -20,6 +20,7 @@ mod no_pass_on_nothing;
 mod one_writer;
 mod replay;
 mod replay_damaged;
+mod report_in_browser;
 mod saint_venant_loop;
 mod sane_values;
 mod sweep;
