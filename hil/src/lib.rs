@@ -20,6 +20,7 @@
 //! - [`BenchWatch`]: a node's watch on the bench that started it (`--exit-with-bench`: the
 //!   node ends when the bench's liveliness token goes, so a killed bench leaves no orphan);
 //! - [`latency`]: HdrHistogram summaries and interval logs;
+//! - [`latency_plot`]: the percentile plot of `tidebench latency` (PNG and SVG);
 //! - [`watchdog`]: the plant's command watchdog and safe state (a state machine counted in
 //!   control periods, no clock).
 //!
@@ -31,6 +32,7 @@ pub mod args;
 pub mod auth;
 pub mod config;
 pub mod latency;
+pub mod latency_plot;
 pub mod record_gate;
 pub mod runner;
 pub mod tune_link;

@@ -608,6 +608,7 @@ pub fn latency(a: &LatencyArgs) -> Result<()> {
         "ratio_p50": ratio(c.p50_us, b.p50_us),
         "ratio_p99": ratio(c.p99_us, b.p99_us),
         "histograms": "latency.hlog",
+        "percentile_plot": "latency-percentiles.svg",
     });
     println!(
         "{:<26} {:>9} {:>9} {:>9} {:>9} {:>9}   [us]",
@@ -637,6 +638,12 @@ pub fn latency(a: &LatencyArgs) -> Result<()> {
             ("controller_round_trip", &through, dur),
         ],
     )?;
+    let hists = [
+        ("bare ping-pong", &bare),
+        ("through the controller", &through),
+    ];
+    let (svg, _) = crate::latency_plot::write(&out.join("latency-percentiles"), &hists)?;
+    println!("  wrote {} (and .png)", svg.display());
     if let Some(ls) = &a.lockstep {
         let lock = lockstep_cost(ls, &out)?;
         report["lockstep"] = lock;

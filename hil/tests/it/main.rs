@@ -5,6 +5,7 @@
 mod common;
 mod hil_bad_input;
 mod hil_hostile;
+mod hil_latency_plot;
 mod hil_latency_trust;
 mod hil_orphans;
 mod hil_parity;
