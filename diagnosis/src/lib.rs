@@ -8,7 +8,8 @@
 //! [`lm`] (Levenberg-Marquardt, nalgebra), [`engine`] (recalibration, ladder, selection),
 //! [`screen`] (the ladder's quick screen of candidates), [`par`] (the parallel map),
 //! [`localise`] (regimes, bands, whiteness), [`recording`] (CSV, mapping, units, gaps),
-//! [`tanks`], [`emps`] (families), [`report`] (report, summary, files).
+//! [`tanks`], [`emps`] (families), [`report`] (report, summary, files), [`residual_plot`]
+//! (the residual figures, flagged windows shaded), [`report_page`] (report.html).
 
 pub mod effects;
 pub mod emps;
@@ -25,6 +26,8 @@ pub mod param;
 pub mod problem;
 pub mod recording;
 pub mod report;
+pub mod report_page;
+pub mod residual_plot;
 pub mod screen;
 pub mod tanks;
 pub mod untouched;

@@ -23,6 +23,10 @@ pub struct Finding {
     pub z: f64,
     /// Flagged.
     pub flagged: bool,
+    /// A window's samples `[from, to)` in the joined record (all experiments in order); `None`
+    /// for a regime or a band. Not in report.json (the `what` says it in seconds).
+    #[serde(skip)]
+    pub samples: Option<(usize, usize)>,
 }
 
 /// Everything found on one channel.
@@ -216,6 +220,7 @@ fn finding(kind: &'static str, what: String, mask: &[bool], r2: &[f64], tau: f64
         time_share: t,
         z,
         flagged: t > 0.0 && e > 1.5 * t && z > 3.0,
+        samples: None,
     }
 }
 
@@ -315,7 +320,10 @@ pub fn localise(
         let (a, b) = (w * n / nw, (w + 1) * n / nw);
         let mask: Vec<bool> = (0..n).map(|k| k >= a && k < b).collect();
         let what = format!("t {:.0}-{:.0} s", a as f64 * dt_s, b as f64 * dt_s);
-        findings.push(finding("window", what, &mask, &r2, tau2));
+        findings.push(Finding {
+            samples: Some((a, b)),
+            ..finding("window", what, &mask, &r2, tau2)
+        });
     }
     for (name, mask) in regimes {
         if mask.len() == n {
@@ -384,6 +392,7 @@ fn bands(r: &[f64], dt_s: f64) -> Vec<Finding> {
             time_share: share,
             z,
             flagged: e / total > 1.5 * share && z > 3.0 && e / total > 0.2,
+            samples: None,
         });
         lo = hi;
     }

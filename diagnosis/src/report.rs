@@ -109,6 +109,10 @@ pub struct Report {
     /// Held-out residuals before/after per channel (for the plots), `(t_s, before, after)`.
     #[serde(skip)]
     pub plot: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)>,
+    /// Per channel: the localisation's flagged windows on the held-out time \[s\] (shaded in
+    /// the plots).
+    #[serde(skip)]
+    pub flagged_s: Vec<Vec<(f64, f64)>>,
 }
 
 fn describe(m: &FittedModel, n_base: usize) -> Vec<String> {
@@ -386,6 +390,10 @@ pub fn build(
         }
         plot.push((t, b, a));
     }
+    let flagged_s = localisation
+        .iter()
+        .map(|l| crate::residual_plot::flagged_windows_s(rig, l))
+        .collect();
     Ok(Report {
         family: rig.family().into(),
         model_file: model_file.into(),
@@ -410,6 +418,7 @@ pub fn build(
         test: None,
         recording_rows: Vec::new(),
         plot,
+        flagged_s,
     })
 }
 
@@ -608,8 +617,8 @@ fn round(v: &[f64]) -> Vec<f64> {
     v.iter().map(|x| (x * 1e4).round() / 1e4).collect()
 }
 
-/// Write `report.json`, `improved-model.toml` and `residual-<channel>.svg` into `dir`; returns
-/// the paths written.
+/// Write `report.json`, `improved-model.toml`, `residual-<channel>.svg` and `.png`, and
+/// `report.html` into `dir`; returns the paths written.
 pub fn write_outputs(report: &Report, dir: &Path) -> Result<Vec<PathBuf>, DiagnoseError> {
     let io = |p: &Path, e: std::io::Error| DiagnoseError::Io {
         path: p.display().to_string(),
@@ -629,45 +638,34 @@ pub fn write_outputs(report: &Report, dir: &Path) -> Result<Vec<PathBuf>, Diagno
         std::fs::write(&p, body).map_err(|e| io(&p, e))?;
         out.push(p);
     }
-    for ((name, unit), (t, b, a)) in report.channels.iter().zip(&report.plot) {
-        let p = dir.join(format!("residual-{name}.svg"));
-        std::fs::write(&p, svg(name, unit, t, b, a)).map_err(|e| io(&p, e))?;
-        out.push(p);
+    let mut inline = Vec::new();
+    for (k, ((name, unit), (t, b, a))) in report.channels.iter().zip(&report.plot).enumerate() {
+        let fig = crate::residual_plot::ResidualFigure {
+            channel: name,
+            unit,
+            t_s: t,
+            before: b,
+            after: a,
+            flagged_s: report.flagged_s.get(k).cloned().unwrap_or_default(),
+        };
+        let r = crate::residual_plot::write(dir, &fig).map_err(|e| DiagnoseError::Io {
+            path: dir
+                .join(format!("residual-{name}.svg"))
+                .display()
+                .to_string(),
+            detail: e.to_string(),
+        })?;
+        inline.push((format!("residual-{name}"), r.svg_text));
+        out.push(r.svg);
+        out.push(r.png);
     }
+    let title = format!(
+        "Diagnosis of {} against {}",
+        report.recording, report.model_file
+    );
+    let html = crate::report_page::page(&title, &report.terminal_summary(), &inline);
+    let p = dir.join("report.html");
+    std::fs::write(&p, html).map_err(|e| io(&p, e))?;
+    out.push(p);
     Ok(out)
-}
-
-/// A hand-written SVG: held-out residual before (grey) and after (blue) against sample index.
-fn svg(name: &str, unit: &str, t: &[f64], b: &[f64], a: &[f64]) -> String {
-    let (w, h) = (900.0, 300.0);
-    let m = b
-        .iter()
-        .chain(a)
-        .filter(|v| v.is_finite())
-        .fold(1e-12f64, |m, v| m.max(v.abs()));
-    let n = t.len().max(2);
-    let step = (n / 3000).max(1);
-    let line = |v: &[f64]| {
-        v.iter()
-            .enumerate()
-            .step_by(step)
-            .filter(|(_, y)| y.is_finite())
-            .map(|(k, y)| {
-                format!(
-                    "{:.1},{:.1}",
-                    40.0 + (w - 60.0) * k as f64 / (n - 1) as f64,
-                    h / 2.0 - (h / 2.0 - 20.0) * y / m
-                )
-            })
-            .collect::<Vec<_>>()
-            .join(" ")
-    };
-    format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\">\n<text x=\"40\" y=\"14\" font-size=\"12\">held-out free-run residual on {name} [{unit}], full scale +-{m:.4}: grey before (recalibrated nominal), blue after (with the effects)</text>\n<line x1=\"40\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"black\"/>\n<polyline fill=\"none\" stroke=\"#999\" points=\"{}\"/>\n<polyline fill=\"none\" stroke=\"#1f5fbf\" points=\"{}\"/>\n</svg>\n",
-        h / 2.0,
-        w - 20.0,
-        h / 2.0,
-        line(b),
-        line(a)
-    )
 }
