@@ -164,3 +164,38 @@ fn empty_or_inverted_ranges_and_unknown_parameters_are_clear_errors() {
         assert!(!out.join("sweep.json").exists(), "{tag}: wrote a summary");
     }
 }
+
+#[test]
+fn the_itse_figure_has_a_log_axis_and_the_line_of_its_itse_gate() {
+    let dir = std::env::temp_dir().join(format!("tidebench-sweep-fig-{}", std::process::id()));
+    let sc = small(&dir, |t| t.replace("runs = 12", "runs = 4"));
+    let out_dir = dir.join("o");
+    let (code, out, err) = tidebench(&[
+        "sweep",
+        sc.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+    assert!(out_dir.join("sweep-itse.png").is_file());
+    let svg = std::fs::read_to_string(out_dir.join("sweep-itse.svg")).unwrap();
+    // the PI's ITSE (~5e3 over 600 s) and the i-PI's (~2e1) on one axis: decades are ticks
+    let texts: Vec<&str> = svg
+        .split("</text>")
+        .filter_map(|t| t.rsplit('>').next())
+        .map(str::trim)
+        .collect();
+    for tick in ["100", "1000"] {
+        assert!(
+            texts.contains(&tick),
+            "no tick {tick} on the ITSE axis: {texts:?}"
+        );
+    }
+    // the ITSE gate; the gate on max |e| is another metric, not drawn here
+    assert!(
+        texts.contains(&"gate: i-PI (rule) q0.95 &lt;= 300"),
+        "{texts:?}"
+    );
+    assert!(!texts.iter().any(|t| t.contains("&lt;= 0.1")), "{texts:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

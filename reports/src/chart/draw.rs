@@ -166,7 +166,7 @@ where
         PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(width))
     };
     if points {
-        let dots = pts.iter().map(|p| Circle::new(*p, 1, colour.filled()));
+        let dots = pts.iter().map(|p| Circle::new(*p, 2, colour.filled()));
         chart.draw_series(dots)?.label(name).legend(legend);
         return Ok(());
     }
