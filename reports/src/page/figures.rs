@@ -74,15 +74,53 @@ pub fn zoom_half_range_cm(max_abs_after_cm: &[f64]) -> Option<f64> {
     (h > 0.0).then_some(1.15 * h)
 }
 
+/// The samples from `transient_s` on: t [min] and e [cm].
+fn after_transient(minutes: &[f64], e: &[f64], transient_s: f64) -> (Vec<f64>, Vec<f64>) {
+    minutes
+        .iter()
+        .zip(e)
+        .filter(|(t_min, _)| **t_min * 60.0 >= transient_s)
+        .map(|(t, e)| (*t, *e))
+        .unzip()
+}
+
+/// The largest finite |v| (0 when none).
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0, |m, v| v.abs().max(m))
+}
+
+/// The zoomed figure's legend entries: each name with its max |e|, said beyond the axis when it
+/// is.
+fn zoom_labels<'n>(
+    names: impl Iterator<Item = &'n str>,
+    max_after_cm: &[f64],
+    half_cm: Option<f64>,
+) -> Vec<String> {
+    names
+        .zip(max_after_cm)
+        .map(|(n, m)| match half_cm {
+            Some(h) if *m > h => format!("{n} (beyond the axis: max |e| {m:.3} cm)"),
+            _ => format!("{n} (max |e| {m:.3} cm)"),
+        })
+        .collect()
+}
+
 impl Traces {
     /// Derives the traces of every controller of `view`.
     pub fn of(view: &RunView<'_>) -> Traces {
         let cols = &view.columns;
         let recs: Vec<&Columns> = view.controllers.iter().map(|c| c.data).collect();
-        let t_of = |r: &Columns| r.get(&cols.t).unwrap_or(&[]).to_vec();
         let minutes: Vec<Vec<f64>> = recs
             .iter()
-            .map(|r| t_of(r).iter().map(|t| t / 60.0).collect())
+            .map(|r| {
+                r.get(&cols.t)
+                    .unwrap_or(&[])
+                    .iter()
+                    .map(|t| t / 60.0)
+                    .collect()
+            })
             .collect();
         let level: Vec<Vec<f64>> = recs
             .iter()
@@ -92,60 +130,36 @@ impl Traces {
         let after: Vec<(Vec<f64>, Vec<f64>)> = recs
             .iter()
             .zip(&minutes)
-            .map(|(r, m)| {
-                let e = r.get(&cols.error).unwrap_or(&[]);
-                let keep = |k: &usize| m[*k] * 60.0 >= view.transient_s;
-                let ks: Vec<usize> = (0..m.len().min(e.len())).filter(keep).collect();
-                (
-                    ks.iter().map(|&k| m[k]).collect(),
-                    ks.iter().map(|&k| e[k]).collect(),
-                )
-            })
+            .map(|(r, m)| after_transient(m, r.get(&cols.error).unwrap_or(&[]), view.transient_s))
             .collect();
-        let max_after: Vec<f64> = after
-            .iter()
-            .map(|(_, e)| {
-                e.iter()
-                    .filter(|v| v.is_finite())
-                    .fold(0.0, |m, v| v.abs().max(m))
-            })
-            .collect();
+        let max_after: Vec<f64> = after.iter().map(|(_, e)| max_abs(e)).collect();
         let half = zoom_half_range_cm(&max_after);
-        let names = view.controllers.iter().map(|c| c.name);
-        let zoom_names = names
-            .clone()
-            .zip(&max_after)
-            .map(|(n, m)| match half {
-                Some(h) if *m > h => format!("{n} (beyond the axis: max |e| {m:.3} cm)"),
-                _ => format!("{n} (max |e| {m:.3} cm)"),
-            })
-            .collect();
+        let names = || view.controllers.iter().map(|c| c.name);
         let saturated = recs
             .iter()
             .zip(&minutes)
             .map(|(r, m)| col(r, &cols.saturated).map_or_else(Vec::new, |s| flagged_spans(m, s)))
             .collect();
+        let titles = |n: &str| {
+            (
+                format!("Command u of {n}"),
+                format!("F-hat of {n} (ultra-local model dy/dt = F + alpha u)"),
+            )
+        };
         Traces {
-            level_names: names.clone().map(|n| format!("y, {n}")).collect(),
-            command_titles: names
-                .map(|n| {
-                    (
-                        format!("Command u of {n}"),
-                        format!("F-hat of {n} (ultra-local model dy/dt = F + alpha u)"),
-                    )
-                })
-                .collect(),
+            level_names: names().map(|n| format!("y, {n}")).collect(),
+            command_titles: names().map(titles).collect(),
             crest: recs
                 .iter()
                 .map(|r| col(r, &cols.crest).map(<[f64]>::to_vec))
                 .collect(),
             velocity: Velocity::of(view, &level),
             latency: Latency::of(view),
+            zoom_names: zoom_labels(names(), &max_after, half),
+            zoom: half.map(|h| (-h, h)),
             minutes,
             level,
             after,
-            zoom: half.map(|h| (-h, h)),
-            zoom_names,
             saturated,
         }
     }
@@ -170,7 +184,7 @@ pub fn all<'a>(
     let mut figs = vec![
         (vec![level(view, tr)], stem("level")),
         (vec![error(view, tr)], stem("error")),
-        (vec![error_after(view, tr)], stem("error-after-transient")),
+        (vec![error_after(tr)], stem("error-after-transient")),
     ];
     for (i, c) in view.controllers.iter().enumerate() {
         let slug = c
@@ -223,14 +237,13 @@ fn error<'a>(view: &'a RunView<'a>, tr: &'a Traces) -> Chart<'a> {
     )
 }
 
-fn error_after<'a>(view: &'a RunView<'a>, tr: &'a Traces) -> Chart<'a> {
+fn error_after(tr: &Traces) -> Chart<'_> {
     let series = tr
         .after
         .iter()
         .enumerate()
         .map(|(i, (t, e))| Series::line(&tr.zoom_names[i], t, e).styled(style::of_index(i)))
         .collect();
-    let _ = view.transient_s;
     Chart {
         y_range: tr.zoom,
         ..Chart::new(
