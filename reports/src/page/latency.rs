@@ -2,10 +2,10 @@
 //! HdrHistogram plot's log axis of 1/(1-q).
 
 use super::RunView;
-use crate::chart::{self, Chart, Series};
+use crate::chart::{self, style, Chart, Series};
 
-/// Per controller: name, 1/(1-q), round trip [us].
-pub struct Latency(Vec<(String, Vec<f64>, Vec<f64>)>);
+/// Per controller: name, 1/(1-q), round trip [us], its position in the run (its colour).
+pub struct Latency(Vec<(String, Vec<f64>, Vec<f64>, usize)>);
 
 impl Latency {
     /// From the view's (nines, us) points: 1/(1-q) = 10^nines.
@@ -13,9 +13,16 @@ impl Latency {
         Latency(
             view.latency
                 .iter()
-                .map(|(n, pts)| {
+                .enumerate()
+                .map(|(k, (n, pts))| {
                     let x = pts.iter().map(|p| 10f64.powf(p.0)).collect();
-                    (n.clone(), x, pts.iter().map(|p| p.1).collect())
+                    let at = view.controllers.iter().position(|c| c.name == n);
+                    (
+                        n.clone(),
+                        x,
+                        pts.iter().map(|p| p.1).collect(),
+                        at.unwrap_or(k),
+                    )
                 })
                 .collect(),
         )
@@ -29,7 +36,7 @@ impl Latency {
         let series = self
             .0
             .iter()
-            .map(|(n, x, y)| Series::line(n, x, y))
+            .map(|(n, x, y, i)| Series::line(n, x, y).styled(style::of_index(*i)))
             .collect();
         Some(Chart {
             x_log: true,
