@@ -20,10 +20,16 @@ pub fn publish(
     let report_err = |e: String| CliError::Run(format!("report: {e}"));
     let plant = summary::plant_for(sc, fidelity).map_err(|e| report_err(e.to_string()))?;
     let recordings = bench_rig::mcaps::read_recordings(s, dir).map_err(report_err)?;
+    let read: Vec<(&str, &reports::columns::Columns)> = s
+        .controllers
+        .iter()
+        .zip(&recordings)
+        .map(|(c, cols)| (c.run.recording.as_str(), cols))
+        .collect();
     // The MCAPs on a second thread while the figures are drawn: two cores, two jobs.
     let (report, mcaps) = std::thread::scope(|scope| {
         let mcaps = scope.spawn(|| bench_rig::mcaps::write(sc, s, dir, &recordings));
-        let report = bench_rig::report::write(sc, &plant, s, dir);
+        let report = bench_rig::report::write(sc, &plant, s, &read, dir);
         let mcaps = mcaps
             .join()
             .unwrap_or_else(|_| Err("the MCAP writer panicked".into()));

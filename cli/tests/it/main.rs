@@ -21,6 +21,7 @@ mod one_writer;
 mod recording_readers;
 mod replay;
 mod replay_damaged;
+mod report_in_browser;
 mod saint_venant_loop;
 mod sane_values;
 mod shipped;
