@@ -107,7 +107,14 @@ pub fn write_mcap(
         message,
     };
     let file = std::fs::File::create(path).map_err(|e| err(e.to_string()))?;
-    let mut w = mcap::Writer::new(BufWriter::new(file)).map_err(|e| err(e.to_string()))?;
+    // zstd at level 1 on the calling thread: the MCAPs are written beside the figures, one
+    // core each, and level 1 keeps most of the ratio (a recording: 2.2 MB at the default level)
+    let mut w = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_level(1)
+        .compression_threads(0)
+        .create(BufWriter::new(file))
+        .map_err(|e| err(e.to_string()))?;
     let t = cols
         .get(&extras.time_column)
         .ok_or_else(|| err(format!("no time column `{}`", extras.time_column)))?;

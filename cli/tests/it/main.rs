@@ -18,6 +18,7 @@ mod hostile_input;
 mod no_data_lost;
 mod no_pass_on_nothing;
 mod one_writer;
+mod readme_matches;
 mod recording_readers;
 mod replay;
 mod replay_damaged;
