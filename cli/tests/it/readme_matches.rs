@@ -153,7 +153,7 @@ fn the_readme_names_every_file_a_run_writes_and_every_field_of_its_summary() {
         let ext = generic.rsplit('.').next().unwrap();
         let said = readme.contains(&format!("`{generic}`"))
             || readme.contains(&format!("`{stem}`"))
-            || readme.contains(&format!("`recording-<controller>.csv`"))
+            || readme.contains("`recording-<controller>.csv`")
                 && generic.starts_with("recording-<controller>")
                 && readme.contains(&format!(
                     "`.{}`",
