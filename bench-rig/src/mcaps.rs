@@ -7,13 +7,25 @@ use reports::columns::Columns;
 use std::path::Path;
 
 /// Reads every controller's CSV recording once, in the summary's order (for the MCAPs and the
-/// figures both).
+/// figures both), each on its own thread (the parse is the cost; a run has a few recordings).
 pub fn read_recordings(summary: &Summary, out_dir: &Path) -> Result<Vec<Columns>, String> {
-    summary
-        .controllers
-        .iter()
-        .map(|c| Columns::read(&out_dir.join(&c.run.recording)).map_err(|e| e.to_string()))
-        .collect()
+    std::thread::scope(|s| {
+        let reads: Vec<_> = summary
+            .controllers
+            .iter()
+            .map(|c| {
+                let path = out_dir.join(&c.run.recording);
+                s.spawn(move || Columns::read(&path).map_err(|e| e.to_string()))
+            })
+            .collect();
+        reads
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err("a recording's reader panicked".into()))
+            })
+            .collect()
+    })
 }
 
 /// Writes `recording-<controller>.mcap` beside each CSV recording (`recordings`: the CSVs as

@@ -300,6 +300,24 @@ pub fn run_scenario(
 pub type Runner<'r> =
     dyn FnMut(&Scenario, &Plant, &ControllerSpec, &Path) -> Result<ControllerRun, RunError> + 'r;
 
+/// Each controller of `sc` (those `only` names, if given) run by `runner`, in scenario order.
+fn run_each<'s>(
+    sc: &'s Scenario,
+    plant: &Plant,
+    out_dir: &Path,
+    only: Option<&[String]>,
+    runner: &mut Runner<'_>,
+) -> Result<Vec<(&'s ControllerSpec, ControllerRun)>, BenchError> {
+    let mut runs = Vec::new();
+    for spec in &sc.file.controllers {
+        if only.is_some_and(|only| !only.iter().any(|n| n == &spec.name)) {
+            continue;
+        }
+        runs.push((spec, runner(sc, plant, spec, out_dir)?));
+    }
+    Ok(runs)
+}
+
 /// [`run_scenario`] with the controllers run by `runner`; `only` keeps the named controllers.
 pub fn run_scenario_with(
     sc: &Scenario,
@@ -320,19 +338,20 @@ pub fn run_scenario_with(
         .controllers
         .iter()
         .any(|c| c.law_kind().is_model_free());
-    let id = if needs_id {
-        Some(identify_plant(sc, &plant)?)
-    } else {
-        None
-    };
+    // The identification behind the design checks runs on a second core while the controllers
+    // run: it has its own plant state, so neither changes the other's numbers.
+    let (id, runs) = std::thread::scope(|scope| {
+        let ident = needs_id.then(|| scope.spawn(|| identify_plant(sc, &plant)));
+        let runs = run_each(sc, &plant, out_dir, only, runner);
+        let id = match ident.map(|h| h.join()) {
+            Some(Ok(r)) => Some(r?),
+            Some(Err(_)) => return Err(BenchError::Model("the identification panicked".into())),
+            None => None,
+        };
+        Ok((id, runs?))
+    })?;
     let mut controllers = Vec::new();
-    for spec in &sc.file.controllers {
-        if let Some(only) = only {
-            if !only.iter().any(|n| n == &spec.name) {
-                continue;
-            }
-        }
-        let run = runner(sc, &plant, spec, out_dir)?;
+    for (spec, run) in runs {
         let levant_l = match &spec.derivative {
             Some(DerivativeSpec::Levant { l_cm_per_s2, .. }) => Some(*l_cm_per_s2),
             _ => None,
