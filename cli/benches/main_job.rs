@@ -10,7 +10,7 @@
 use bench_rig::run::run_controller;
 use bench_rig::scenario;
 use bench_rig::summary::plant_for;
-use criterion::{criterion_main, Criterion};
+use criterion::{criterion_main, BatchSize, Criterion};
 
 fn main_job(c: &mut Criterion) {
     let sc = scenario::embedded_default().unwrap();
@@ -26,15 +26,25 @@ fn main_job(c: &mut Criterion) {
             }
         })
     });
-    let run_dir = out.join("run");
+    // a fresh folder for every run, as a user's `tidebench run` makes (its removal untimed)
+    let mut n = 0u64;
     g.bench_function("tidebench_run", |b| {
-        b.iter(|| {
-            let o = std::process::Command::new(env!("CARGO_BIN_EXE_tidebench"))
-                .args(["run", "--out", run_dir.to_str().unwrap()])
-                .output()
-                .unwrap();
-            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        })
+        b.iter_batched(
+            || {
+                n += 1;
+                let dir = out.join(format!("run-{n}"));
+                let _ = std::fs::remove_dir_all(out.join(format!("run-{}", n - 1)));
+                dir
+            },
+            |dir| {
+                let o = std::process::Command::new(env!("CARGO_BIN_EXE_tidebench"))
+                    .args(["run", "--out", dir.to_str().unwrap()])
+                    .output()
+                    .unwrap();
+                assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            },
+            BatchSize::PerIteration,
+        )
     });
     g.finish();
     let _ = std::fs::remove_dir_all(&out);
