@@ -55,3 +55,54 @@ pub fn pi_variant(dir: &Path, name: &str, replace: &[(&str, &str)]) -> PathBuf {
     std::fs::write(&p, text).unwrap();
     p
 }
+
+/// `tidebench conceal --case none --duration-s 600 --out dir/c.csv` run outside the repository
+/// (its model the embedded flume): the recording, the `--columns` mapping its printed hint gives
+/// for `tidebench diagnose`, and its stdout.
+pub fn concealed_none(dir: &Path) -> (PathBuf, String, String) {
+    let rec = dir.join("c.csv");
+    let (code, stdout, stderr) = tidebench_outside(&[
+        "conceal",
+        "--case",
+        "none",
+        "--duration-s",
+        "600",
+        "--out",
+        rec.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let hint = stdout
+        .lines()
+        .find(|l| l.contains("tidebench diagnose"))
+        .unwrap_or_else(|| panic!("no diagnose hint in: {stdout}"));
+    let columns = hint
+        .split("--columns '")
+        .nth(1)
+        .unwrap()
+        .trim_end_matches('\'')
+        .to_string();
+    (rec, columns, stdout)
+}
+
+/// The arguments of `tidebench diagnose` on the embedded flume model, `rec` mapped by
+/// `columns`, into `out`, then `extra`.
+pub fn diagnose_embedded_args<'a>(
+    rec: &'a Path,
+    columns: &'a str,
+    out: &'a Path,
+    extra: &[&'a str],
+) -> Vec<&'a str> {
+    let mut args = vec![
+        "diagnose",
+        "--model",
+        "embedded:models/padova-flume.toml",
+        "--recording",
+        rec.to_str().unwrap(),
+        "--columns",
+        columns,
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    args
+}

@@ -2,7 +2,7 @@
 //! the binary, listed and written out by `tidebench shipped`, run by name, and every default
 //! that named a repository file names the embedded one.
 
-use crate::common::{repo, tidebench_outside, tmp};
+use crate::common::{concealed_none, diagnose_embedded_args, repo, tidebench_outside, tmp};
 
 #[test]
 fn the_embedded_files_are_the_repositorys_byte_for_byte_and_every_shipped_file_is_embedded() {
@@ -83,62 +83,26 @@ fn a_shipped_scenario_runs_by_name_outside_the_repository_and_writes_out_to_run_
 #[test]
 fn conceal_and_diagnose_outside_the_repository_use_the_embedded_flume_model() {
     let dir = tmp("shipped-conceal");
-    let rec = dir.join("c.csv");
-    let (code, stdout, stderr) = tidebench_outside(&[
-        "conceal",
-        "--case",
-        "none",
-        "--duration-s",
-        "600",
-        "--out",
-        rec.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{stdout}{stderr}");
+    let (rec, columns, said) = concealed_none(&dir);
     assert!(
-        stdout.contains("--model embedded:models/padova-flume.toml"),
-        "{stdout}"
+        said.contains("--model embedded:models/padova-flume.toml"),
+        "{said}"
     );
-    let hint = stdout
-        .lines()
-        .find(|l| l.contains("tidebench diagnose"))
-        .unwrap();
-    let columns = hint
-        .split("--columns '")
-        .nth(1)
-        .unwrap()
-        .trim_end_matches('\'');
     // a heartbeat every 0.5 s: stderr is not a terminal, as in a CI log
+    let beat = dir.join("diag-heartbeat");
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_tidebench"))
         .env("TIDEBENCH_PROGRESS_EVERY_S", "0.5")
-        .args([
-            "diagnose",
-            "--model",
-            "embedded:models/padova-flume.toml",
-            "--recording",
-            rec.to_str().unwrap(),
-            "--columns",
-            columns,
-            "--out",
-            dir.join("diag-heartbeat").to_str().unwrap(),
-        ])
+        .args(diagnose_embedded_args(&rec, &columns, &beat, &[]))
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("diagnose: working, "), "{err}");
-    let (code, stdout, stderr) = tidebench_outside(&[
-        "diagnose",
-        "--model",
-        "embedded:models/padova-flume.toml",
-        "--recording",
-        rec.to_str().unwrap(),
-        "--columns",
-        columns,
-        "--out",
-        dir.join("diag").to_str().unwrap(),
-    ]);
+    let diag = dir.join("diag");
+    let (code, stdout, stderr) =
+        tidebench_outside(&diagnose_embedded_args(&rec, &columns, &diag, &[]));
     assert!(
         matches!(code, 0 | 1 | 4),
         "the diagnosis ran on the embedded model: {stdout}{stderr}"
     );
-    assert!(dir.join("diag/report.json").is_file());
+    assert!(diag.join("report.json").is_file());
 }

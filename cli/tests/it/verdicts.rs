@@ -244,38 +244,10 @@ fn json_puts_the_result_alone_on_stdout_for_run_check_sweep_and_diagnose() {
     assert!(matches!(code, 0 | 1), "{stderr}");
     let s = parse("sweep", &stdout);
     assert_eq!(s["runs"], 2, "{s}");
-    let rec = dir.join("c.csv");
-    let (code, stdout, stderr) = tidebench_outside(&[
-        "conceal",
-        "--case",
-        "none",
-        "--duration-s",
-        "600",
-        "--out",
-        rec.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{stdout}{stderr}");
-    let hint = stdout
-        .lines()
-        .find(|l| l.contains("tidebench diagnose"))
-        .unwrap();
-    let columns = hint
-        .split("--columns '")
-        .nth(1)
-        .unwrap()
-        .trim_end_matches('\'');
-    let (code, stdout, stderr) = tidebench_outside(&[
-        "diagnose",
-        "--model",
-        "embedded:models/padova-flume.toml",
-        "--recording",
-        rec.to_str().unwrap(),
-        "--columns",
-        columns,
-        "--json",
-        "--out",
-        dir.join("diag").to_str().unwrap(),
-    ]);
+    let (rec, columns, _) = crate::common::concealed_none(&dir);
+    let diag = dir.join("diag");
+    let args = crate::common::diagnose_embedded_args(&rec, &columns, &diag, &["--json"]);
+    let (code, stdout, stderr) = tidebench_outside(&args);
     assert!(matches!(code, 0 | 1 | 4), "{stderr}");
     let d = parse("diagnose", &stdout);
     assert_eq!(d, json(&dir.join("diag/report.json")));
