@@ -6,7 +6,6 @@
 //! The layout names message paths `<topic>.<column>` of the one channel each MCAP has
 //! (`reports::mcap_file::period_topic`), so it fits the run it was written for.
 
-use crate::summary::Summary;
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -99,24 +98,12 @@ pub fn layout(topics: &[String]) -> Value {
     })
 }
 
-/// The topic of each controller's MCAP in a run, in summary order.
-pub fn topics(summary: &Summary) -> Vec<String> {
-    summary
-        .controllers
-        .iter()
-        .map(|c| {
-            reports::mcap_file::period_topic(&format!(
-                "/tidebench/{}",
-                crate::run::slug(&c.run.name)
-            ))
-        })
-        .collect()
-}
-
-/// Writes [`LAYOUT_FILE`] for `summary`'s run into `out_dir`.
-pub fn write(summary: &Summary, out_dir: &Path) -> std::io::Result<()> {
-    let text =
-        serde_json::to_string_pretty(&layout(&topics(summary))).map_err(std::io::Error::other)?;
+/// Writes [`LAYOUT_FILE`] into `out_dir` for a run whose MCAP channels are `topics`.
+///
+/// Architecture invariant: a leaf of bench-rig (it knows topics, not summaries), so the
+/// recording's folder rules (`recording::partial`) can name its file.
+pub fn write(topics: &[String], out_dir: &Path) -> std::io::Result<()> {
+    let text = serde_json::to_string_pretty(&layout(topics)).map_err(std::io::Error::other)?;
     std::fs::write(out_dir.join(LAYOUT_FILE), text + "\n")
 }
 

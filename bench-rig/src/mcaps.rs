@@ -6,6 +6,20 @@ use crate::summary::Summary;
 use reports::columns::Columns;
 use std::path::Path;
 
+/// The topic of each controller's MCAP in a run, in summary order.
+pub fn topics(summary: &Summary) -> Vec<String> {
+    summary
+        .controllers
+        .iter()
+        .map(|c| reports::mcap_file::period_topic(&topic_prefix(&c.run.name)))
+        .collect()
+}
+
+/// The prefix of a controller's topics: `/tidebench/<slug>`.
+fn topic_prefix(controller: &str) -> String {
+    format!("/tidebench/{}", crate::run::slug(controller))
+}
+
 /// Reads every controller's CSV recording once, in the summary's order (for the MCAPs and the
 /// figures both), each on its own thread (the parse is the cost; a run has a few recordings).
 pub fn read_recordings(summary: &Summary, out_dir: &Path) -> Result<Vec<Columns>, String> {
@@ -74,7 +88,7 @@ pub fn write(
         run.insert("verdict".to_string(), c.verdict.to_string());
         let extras = McapExtras {
             time_column: "t_s".into(),
-            topic_prefix: format!("/tidebench/{}", crate::run::slug(&c.run.name)),
+            topic_prefix: topic_prefix(&c.run.name),
             attachments: vec![
                 (
                     "scenario.toml".into(),
@@ -93,7 +107,7 @@ pub fn write(
         let stats = write_mcap(&path, cols, &extras).map_err(|e| e.to_string())?;
         out.push((c.run.name.clone(), stats));
     }
-    crate::foxglove::write(summary, out_dir).map_err(|e| {
+    crate::foxglove::write(&topics(summary), out_dir).map_err(|e| {
         format!(
             "{}: {e}",
             out_dir.join(crate::foxglove::LAYOUT_FILE).display()
