@@ -179,26 +179,13 @@ pub fn fresh_dir(root: &Path, scenario: &str) -> Result<PathBuf, CliError> {
     }
 }
 
-/// `YYYYmmddTHHMMSSZ` from seconds since the Unix epoch (proleptic Gregorian calendar).
+/// `YYYYmmddTHHMMSSZ` from seconds since the Unix epoch, UTC (`jiff`'s calendar arithmetic).
 pub fn utc_stamp(secs: u64) -> String {
-    let days = (secs / 86_400) as i64;
-    let rem = secs % 86_400;
-    // Civil date from a day count: shift the era to start on 0000-03-01 so leap days fall last.
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
-    format!(
-        "{y:04}{m:02}{d:02}T{:02}{:02}{:02}Z",
-        rem / 3600,
-        rem % 3600 / 60,
-        rem % 60
-    )
+    let t = i64::try_from(secs)
+        .ok()
+        .and_then(|s| jiff::Timestamp::from_second(s).ok())
+        .unwrap_or(jiff::Timestamp::MAX);
+    t.strftime("%Y%m%dT%H%M%SZ").to_string()
 }
 
 /// A line on stderr for a long read (`intake` calls it every `PROGRESS_EVERY_BYTES`).
