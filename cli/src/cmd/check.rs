@@ -107,6 +107,15 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
     write_suite(suite.path(), &cases)?;
     out::emit_json(&suite_json(&cases, suite.path()))?;
     let counts = Counts::of(cases.iter().map(|c| c.verdict));
+    if failed.is_empty() && counts.pass == 0 {
+        // nothing passes on nothing: a suite that gated nothing has not held anything
+        eprintln!(
+            "check: {} scenario(s), {}: no threshold or comparison is set anywhere, so nothing was checked (not a pass)",
+            a.scenarios.len(),
+            counts.line()
+        );
+        return Ok(Status::Finding);
+    }
     if failed.is_empty() {
         say!(
             "check: {} scenario(s), {}: every threshold set holds",

@@ -252,3 +252,35 @@ fn json_puts_the_result_alone_on_stdout_for_run_check_sweep_and_diagnose() {
     let d = parse("diagnose", &stdout);
     assert_eq!(d, json(&dir.join("diag/report.json")));
 }
+
+#[test]
+fn check_of_scenarios_that_gate_nothing_exits_1_not_0() {
+    let dir = tmp("verdict-nothing-gated");
+    let short = [
+        ("duration_s = 1440.0", "duration_s = 60.0"),
+        ("transient_s = 240.0", "transient_s = 30.0"),
+    ];
+    let gated = pi_variant(&dir, "gated.toml", &short);
+    let mut bare = short.to_vec();
+    bare.push(("itse_max_cm2_s2 = 30000.0", ""));
+    bare.push(("max_abs_error_after_transient_cm = 0.35", ""));
+    let ungated = pi_variant(&dir, "ungated.toml", &bare);
+    let check = |sc: &std::path::Path, out: &str| {
+        tidebench_outside(&[
+            "check",
+            sc.to_str().unwrap(),
+            "--out",
+            dir.join(out).to_str().unwrap(),
+        ])
+    };
+    // the instrument: the same scenario with its thresholds passes
+    let (code, stdout, stderr) = check(&gated, "gated");
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    let (code, stdout, stderr) = check(&ungated, "ungated");
+    assert_eq!(code, 1, "{stdout}{stderr}");
+    assert!(
+        stderr.contains("nothing was checked (not a pass)"),
+        "{stderr}"
+    );
+    assert!(read(&dir.join("ungated/junit.xml")).contains("<skipped"));
+}
