@@ -81,7 +81,7 @@ pub fn exit_code(result: Result<Status, CliError>) -> ExitCode {
 /// README's command table by a test).
 pub mod statuses {
     /// `run`.
-    pub const RUN: &str = "Exit status: 0 done (with --strict: no verdict is fail); 1 with --strict, a verdict is fail; 2 bad input; 3 the run could not be made or written.";
+    pub const RUN: &str = "Exit status: 0 done (with --strict: the run's verdict is pass); 1 with --strict, the run's verdict is fail or ungated; 2 bad input; 3 the run could not be made or written.";
     /// `check`.
     pub const CHECK: &str = "Exit status: 0 every threshold set holds; 1 a threshold is broken, or none is set anywhere (nothing was checked); 2 bad input (nothing runs); 3 a run could not be made or written.";
     /// `latency`.

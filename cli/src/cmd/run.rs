@@ -18,8 +18,9 @@ pub struct RunArgs {
     /// Override the scenario's stepper fidelity.
     #[arg(long, value_enum)]
     fidelity: Option<FidelityArg>,
-    /// Exit 1 when a verdict is `fail` (a threshold or comparison broken); without it a run
-    /// reports its verdicts and exits 0 (`check` always gates).
+    /// Exit 1 when the run's verdict is `fail` (a threshold or comparison broken) or `ungated`
+    /// (nothing set to hold); without it a run reports its verdicts and exits 0 (`check`
+    /// always gates).
     #[arg(long)]
     strict: bool,
     /// Print the command's result as JSON on stdout (the tables and notes go to stderr).
@@ -81,6 +82,11 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
         for f in summary::failures(&s) {
             eprintln!("fail: {f}");
         }
+        return Ok(Status::Finding);
+    }
+    if a.strict && s.verdict == reports::verdict::Word::Ungated {
+        // nothing passes on nothing: a strict run that gated nothing has not held anything
+        eprintln!("ungated: the scenario sets no threshold or comparison, so --strict has nothing to hold (not a pass)");
         return Ok(Status::Finding);
     }
     Ok(Status::Done)

@@ -254,7 +254,7 @@ fn json_puts_the_result_alone_on_stdout_for_run_check_sweep_and_diagnose() {
 }
 
 #[test]
-fn check_of_scenarios_that_gate_nothing_exits_1_not_0() {
+fn check_and_run_strict_of_scenarios_that_gate_nothing_exit_1_not_0() {
     let dir = tmp("verdict-nothing-gated");
     let short = [
         ("duration_s = 1440.0", "duration_s = 60.0"),
@@ -283,4 +283,22 @@ fn check_of_scenarios_that_gate_nothing_exits_1_not_0() {
         "{stderr}"
     );
     assert!(read(&dir.join("ungated/junit.xml")).contains("<skipped"));
+    // run --strict holds the same line: ungated is not a pass
+    let (code, _, stderr) = tidebench_outside(&[
+        "run",
+        ungated.to_str().unwrap(),
+        "--strict",
+        "--out",
+        dir.join("strict").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains("not a pass"), "{stderr}");
+    let (code, _, stderr) = tidebench_outside(&[
+        "run",
+        gated.to_str().unwrap(),
+        "--strict",
+        "--out",
+        dir.join("strict-gated").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
 }
