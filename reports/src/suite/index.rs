@@ -1,7 +1,7 @@
 //! The suite's index page: a row per scenario and controller, linking each run's report.
 
 use super::SuiteCase;
-use crate::verdict::{Counts, Word};
+use crate::verdict::Counts;
 use std::fmt::Write;
 
 fn xml(s: &str) -> String {
@@ -49,6 +49,7 @@ pub fn index_html(title: &str, cases: &[SuiteCase]) -> String {
 mod tests {
     use super::*;
     use crate::suite::fixtures::{cases, more};
+    use crate::verdict::Word;
 
     #[test]
     fn index_has_a_row_per_case_and_links_reports() {
