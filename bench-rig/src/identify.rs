@@ -505,29 +505,60 @@ fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
 
+/// Samples between two exact `exp` in [`step_sse`]: the recurrence's rounding (one ulp a step)
+/// stays below 1e-13 relative.
+const EXP_REANCHOR_EVERY: usize = 256;
+
+/// For a delay `theta` s and a time constant `tau` s, the unit FOPDT step response
+/// g(t) = 1 - exp(-(t - theta)/tau) for t > theta (0 before), fitted to `dy` (the response less
+/// its level before the step, cm; `yy` = <dy,dy>) by its best gain K du = <dy,g>/<g,g>:
+/// returns (residual sum of squares <dy,dy> - <dy,g>^2/<g,g>, cm^2; K du, cm), in one pass.
+///
+/// The decay exp(-(t_i - theta)/tau) is stepped by the recurrence e_(i+1) = e_i r,
+/// r = exp(-(t_(i+1) - t_i)/tau), while the spacing repeats (the step test's samples are a grid
+/// of the control period), with a fresh `exp` at a gap in the samples and every
+/// [`EXP_REANCHOR_EVERY`]: the fit's golden-section search calls this ~2 600 times, and an
+/// `exp` per sample was most of the main job's identification.
+fn step_sse(t: &[f64], dy: &[f64], yy: f64, theta: f64, tau: f64) -> (f64, f64) {
+    let (mut gg, mut gy) = (0.0, 0.0);
+    let (mut e, mut r, mut dt_r, mut since) = (0.0, 0.0, f64::NAN, EXP_REANCHOR_EVERY);
+    let mut t_prev = f64::NAN;
+    for (ti, di) in t.iter().zip(dy) {
+        if *ti <= theta {
+            continue;
+        }
+        let dt = ti - t_prev;
+        let same_spacing = (dt - dt_r).abs() <= 1e-9 * dt_r; // false while dt_r is NaN
+        if same_spacing && since < EXP_REANCHOR_EVERY {
+            e *= r;
+            since += 1;
+        } else {
+            e = (-(ti - theta) / tau).exp();
+            since = 0;
+            if !same_spacing && dt.is_finite() && dt > 0.0 {
+                dt_r = dt;
+                r = (-dt / tau).exp();
+            }
+        }
+        t_prev = *ti;
+        let g = 1.0 - e;
+        gg += g * g;
+        gy += g * di;
+    }
+    if gg > 0.0 {
+        ((yy - gy * gy / gg).max(0.0), gy / gg)
+    } else {
+        (yy, 0.0)
+    }
+}
+
 /// Least-squares FOPDT fit of a step response: returns (K, tau, theta, rms residual).
 /// `t` starts at the step; `y0` is the level before it; `du` the step size.
 pub fn fit_fopdt(t: &[f64], y: &[f64], y0: f64, du: f64, h: f64) -> (f64, f64, f64, f64) {
     let dy: Vec<f64> = y.iter().map(|v| v - y0).collect();
     let t_end = t.last().copied().unwrap_or(1.0).max(h);
     let yy: f64 = dy.iter().map(|d| d * d).sum();
-    // For given (theta, tau): g(t) = 1 - exp(-(t - theta)/tau) for t > theta; the best K du is
-    // <dy,g>/<g,g> and the residual sum of squares <dy,dy> - <dy,g>^2/<g,g>, in one pass.
-    let sse = |theta: f64, tau: f64| -> (f64, f64) {
-        let (mut gg, mut gy) = (0.0, 0.0);
-        for (ti, di) in t.iter().zip(&dy) {
-            if *ti > theta {
-                let g = 1.0 - (-(ti - theta) / tau).exp();
-                gg += g * g;
-                gy += g * di;
-            }
-        }
-        if gg > 0.0 {
-            ((yy - gy * gy / gg).max(0.0), gy / gg)
-        } else {
-            (yy, 0.0)
-        }
-    };
+    let sse = |theta: f64, tau: f64| step_sse(t, &dy, yy, theta, tau);
     let best_tau = |theta: f64| -> (f64, f64, f64) {
         // Golden-section search on ln tau in [ln h, ln 10 t_end].
         let (mut a, mut b) = (h.ln(), (10.0 * t_end).ln());
@@ -583,6 +614,48 @@ pub fn fit_fopdt(t: &[f64], y: &[f64], y0: f64, du: f64, h: f64) -> (f64, f64, f
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The per-sample `exp` that [`step_sse`]'s recurrence replaces: the instrument.
+    fn step_sse_by_exp(t: &[f64], dy: &[f64], yy: f64, theta: f64, tau: f64) -> (f64, f64) {
+        let (mut gg, mut gy) = (0.0, 0.0);
+        for (ti, di) in t.iter().zip(dy).filter(|(ti, _)| **ti > theta) {
+            let g = 1.0 - (-(ti - theta) / tau).exp();
+            gg += g * g;
+            gy += g * di;
+        }
+        ((yy - gy * gy / gg).max(0.0), gy / gg)
+    }
+
+    #[test]
+    fn the_step_fits_recurrence_gives_the_per_sample_exp_within_1e_12_across_gaps_and_long_runs() {
+        let h = 0.1;
+        // 3000 samples of a grid with lost samples (a gap of 7 and one of 1) and noise-free data
+        let t: Vec<f64> = (0..3010u32)
+            .filter(|k| !(1200..1207).contains(k) && *k != 2500)
+            .map(|k| f64::from(k) * h)
+            .collect();
+        let dy: Vec<f64> = t
+            .iter()
+            .map(|t| 0.1 * (1.0 - (-(t - 0.6) / 104.9).exp()).max(0.0))
+            .collect();
+        let yy: f64 = dy.iter().map(|d| d * d).sum();
+        for (theta, tau) in [(0.0, 0.1), (0.6, 104.9), (3.35, 12.0), (0.65, 5000.0)] {
+            let (s, k) = step_sse(&t, &dy, yy, theta, tau);
+            let (s0, k0) = step_sse_by_exp(&t, &dy, yy, theta, tau);
+            assert!(
+                (k - k0).abs() <= 1e-12 * k0.abs(),
+                "K du at ({theta}, {tau}): {k} vs {k0}"
+            );
+            assert!(
+                (s - s0).abs() <= 1e-12 * yy,
+                "SSE at ({theta}, {tau}): {s} vs {s0}"
+            );
+        }
+        // the instrument sees a wrong decay: a 1e-9 change of tau moves K du by more than 1e-12
+        let (_, k1) = step_sse_by_exp(&t, &dy, yy, 0.6, 104.9 * (1.0 + 1e-6));
+        let (_, k0) = step_sse_by_exp(&t, &dy, yy, 0.6, 104.9);
+        assert!((k1 - k0).abs() > 1e-12 * k0.abs());
+    }
 
     /// The embedded paper scenario's plant (reduced fidelity), its probe index and its PI.
     fn flume() -> (Plant, usize, controller::pi::Pi, StepTest) {
