@@ -20,26 +20,51 @@ fn topic_prefix(controller: &str) -> String {
     format!("/tidebench/{}", crate::run::slug(controller))
 }
 
+/// Each controller's CSV recording read back on a thread of its own as soon as its run has
+/// written it, while the next controller runs: the loops keep one core and the identification
+/// the other only for part of the run, so the reads (the parse is their cost) overlap the loops
+/// instead of following them.
+#[derive(Default)]
+pub struct Readahead {
+    reads: Vec<(String, std::thread::JoinHandle<Result<Columns, String>>)>,
+}
+
+impl Readahead {
+    /// Starts reading `recording` (the file name in the summary) from `out_dir`.
+    pub fn start(&mut self, out_dir: &Path, recording: &str) {
+        let path = out_dir.join(recording);
+        let read = std::thread::spawn(move || Columns::read(&path).map_err(|e| e.to_string()));
+        self.reads.push((recording.to_string(), read));
+    }
+
+    /// Every controller's recording of `summary`, in its order: those started, joined; any
+    /// other (a run that was not started here), read now.
+    pub fn finish(self, summary: &Summary, out_dir: &Path) -> Result<Vec<Columns>, String> {
+        let mut started: std::collections::HashMap<String, _> = self.reads.into_iter().collect();
+        let mut missing = Readahead::default();
+        for c in &summary.controllers {
+            if !started.contains_key(&c.run.recording) {
+                missing.start(out_dir, &c.run.recording);
+            }
+        }
+        started.extend(missing.reads);
+        summary
+            .controllers
+            .iter()
+            .map(|c| match started.remove(&c.run.recording) {
+                Some(read) => read
+                    .join()
+                    .unwrap_or_else(|_| Err("a recording's reader panicked".into())),
+                None => Err(format!("{}: read twice", c.run.recording)),
+            })
+            .collect()
+    }
+}
+
 /// Reads every controller's CSV recording once, in the summary's order (for the MCAPs and the
 /// figures both), each on its own thread (the parse is the cost; a run has a few recordings).
 pub fn read_recordings(summary: &Summary, out_dir: &Path) -> Result<Vec<Columns>, String> {
-    std::thread::scope(|s| {
-        let reads: Vec<_> = summary
-            .controllers
-            .iter()
-            .map(|c| {
-                let path = out_dir.join(&c.run.recording);
-                s.spawn(move || Columns::read(&path).map_err(|e| e.to_string()))
-            })
-            .collect();
-        reads
-            .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err("a recording's reader panicked".into()))
-            })
-            .collect()
-    })
+    Readahead::default().finish(summary, out_dir)
 }
 
 /// Writes `recording-<controller>.mcap` beside each CSV recording (`recordings`: the CSVs as

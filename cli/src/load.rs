@@ -2,6 +2,7 @@
 //! lends the library for the real-time factor.
 
 use crate::error::CliError;
+use bench_rig::mcaps::Readahead;
 use bench_rig::run::{run_controller_timed, ControllerRun, RunError, WallClock};
 use bench_rig::scenario::{self, ControllerSpec, Scenario};
 use plant_emulator::Plant;
@@ -59,4 +60,18 @@ pub fn timed_run(
     dir: &Path,
 ) -> Result<ControllerRun, RunError> {
     run_controller_timed(sc, plant, spec, dir, &StdClock::new())
+}
+
+/// `runner` with every finished run's recording read back at once on a thread of its own
+/// (`ahead`), while the next controller runs ([`bench_rig::mcaps::Readahead`]).
+pub fn reading_ahead<'a>(
+    ahead: &'a mut Readahead,
+    mut runner: impl FnMut(&Scenario, &Plant, &ControllerSpec, &Path) -> Result<ControllerRun, RunError>
+        + 'a,
+) -> impl FnMut(&Scenario, &Plant, &ControllerSpec, &Path) -> Result<ControllerRun, RunError> + 'a {
+    move |sc, plant, spec, dir| {
+        let run = runner(sc, plant, spec, dir)?;
+        ahead.start(dir, &run.recording);
+        Ok(run)
+    }
 }

@@ -10,16 +10,18 @@ use std::path::Path;
 /// Why a controller is `ungated` (JUnit's `<skipped>` message, index.html's "why").
 pub const UNGATED: &str = "no threshold is set for this controller ([controller.thresholds] or [faults.must_hold]): ungated, not passed";
 
-/// Writes report.html, its figures and the MCAP recordings beside summary.json.
+/// Writes report.html, its figures and the MCAP recordings beside summary.json, from the
+/// recordings `ahead` has been reading since each run ended (any it has not started, read now).
 pub fn publish(
     sc: &Scenario,
     s: &Summary,
     dir: &Path,
     fidelity: Option<FidelitySpec>,
+    ahead: bench_rig::mcaps::Readahead,
 ) -> Result<(), CliError> {
     let report_err = |e: String| CliError::Run(format!("report: {e}"));
     let plant = summary::plant_for(sc, fidelity).map_err(|e| report_err(e.to_string()))?;
-    let recordings = bench_rig::mcaps::read_recordings(s, dir).map_err(report_err)?;
+    let recordings = ahead.finish(s, dir).map_err(report_err)?;
     let read: Vec<(&str, &reports::columns::Columns)> = s
         .controllers
         .iter()

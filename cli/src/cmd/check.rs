@@ -79,9 +79,16 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
             None => out::claim(None, &sc.file.scenario.name)?,
         };
         let dir = held.path();
-        let s = summary::run_scenario_with(sc, dir, fidelity, None, &mut load::timed_run)?;
+        let mut ahead = bench_rig::mcaps::Readahead::default();
+        let s = summary::run_scenario_with(
+            sc,
+            dir,
+            fidelity,
+            None,
+            &mut load::reading_ahead(&mut ahead, load::timed_run),
+        )?;
         say_raw!("{}", summary::table(&s));
-        publish::publish(sc, &s, dir, fidelity)?;
+        publish::publish(sc, &s, dir, fidelity, ahead)?;
         failed.extend(summary::failures(&s));
         let href = match &a.out {
             Some(_) => format!("{slug}/report.html"),

@@ -52,10 +52,15 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
     let out = out::claim(a.out.clone(), &sc.file.scenario.name)?;
     let dir = out.path();
     let fidelity = a.fidelity.map(FidelityArg::spec);
+    let mut ahead = bench_rig::mcaps::Readahead::default();
     let s = match hil.transport {
-        TransportArg::InProcess => {
-            summary::run_scenario_with(&sc, dir, fidelity, None, &mut load::timed_run)?
-        }
+        TransportArg::InProcess => summary::run_scenario_with(
+            &sc,
+            dir,
+            fidelity,
+            None,
+            &mut load::reading_ahead(&mut ahead, load::timed_run),
+        )?,
         TransportArg::Zenoh => {
             if !sc.path.is_file() && !bench_rig::embedded::is_embedded(&sc.path) {
                 return Err(CliError::input(
@@ -68,15 +73,15 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
                 dir,
                 fidelity,
                 only.as_deref(),
-                &mut |sc, plant, spec, d| {
+                &mut load::reading_ahead(&mut ahead, |sc, plant, spec, d| {
                     hil::runner::run_one(hil, a.fidelity, sc, plant, spec, d, &out::progress)
-                },
+                }),
             )?
         }
     };
     say_raw!("{}", summary::table(&s));
     say!("  wrote {}", dir.join("summary.json").display());
-    publish::publish(&sc, &s, dir, fidelity)?;
+    publish::publish(&sc, &s, dir, fidelity, ahead)?;
     crate::out::emit_json(&s)?;
     if a.strict && s.verdict == reports::verdict::Word::Fail {
         for f in summary::failures(&s) {
