@@ -7,6 +7,7 @@
 //! - [`columns`]: a recording CSV read back as named columns.
 //! - [`chart`]: line and scatter charts as SVG and PNG (plotters), with min/max decimation.
 //! - [`page`]: the one-page HTML report of a run, its figures and the inlet's ps.
+//! - [`html`]: what the HTML pages share (maud templates): the document, an inlined figure.
 //! - [`suite`]: the index page and JUnit XML of a `tidebench check` suite.
 //! - [`verdict`]: the one verdict vocabulary (pass, fail, ungated, error) every output uses.
 //! - [`mcap_file`]: a recording as MCAP (a channel per signal with its unit, attachments, metadata).
@@ -16,6 +17,7 @@
 
 pub mod chart;
 pub mod columns;
+pub mod html;
 pub mod mcap_file;
 pub mod metrics;
 pub mod page;

@@ -1,48 +1,59 @@
 //! The suite's index page: a row per scenario and controller, linking each run's report.
 
 use super::SuiteCase;
+use crate::html::document;
 use crate::verdict::Counts;
-use std::fmt::Write;
+use maud::{html, Markup};
 
-fn xml(s: &str) -> String {
-    super::junit::xml(s)
-}
+const STYLE: &str = "body{font-family:sans-serif;margin:2em auto;max-width:1000px;color:#222}table{border-collapse:collapse}\
+td,th{border:1px solid #ccc;padding:3px 8px}.pass{color:#1a7f37;font-weight:bold}.fail,.error{color:#c00;font-weight:bold}\
+.ungated{color:#8a6d00;font-weight:bold}";
+
+/// The table's column headings, in order.
+const HEADINGS: [&str; 6] = [
+    "scenario",
+    "controller / check",
+    "ITSE [cm² s²]",
+    "max |e| after transient [cm]",
+    "verdict",
+    "why",
+];
 
 /// The index page of the suite.
 pub fn index_html(title: &str, cases: &[SuiteCase]) -> String {
-    let mut h = String::new();
     let counts = Counts::of(cases.iter().map(|c| c.verdict));
-    let _ = write!(
-        h,
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{t}</title><style>\
-         body{{font-family:sans-serif;margin:2em auto;max-width:1000px;color:#222}}table{{border-collapse:collapse}}\
-         td,th{{border:1px solid #ccc;padding:3px 8px}}.pass{{color:#1a7f37;font-weight:bold}}.fail,.error{{color:#c00;font-weight:bold}}\
-         .ungated{{color:#8a6d00;font-weight:bold}}</style></head><body>\n\
-         <h1>{t}</h1>\n<p>{} checks: {}.</p>\n<table><tr><th>scenario</th><th>controller / check</th><th>ITSE [cm² s²]</th>\
-         <th>max |e| after transient [cm]</th><th>verdict</th><th>why</th></tr>\n",
-        cases.len(),
-        counts.line(),
-        t = xml(title)
-    );
-    for c in cases {
-        let scen = match &c.report_href {
-            Some(href) => format!("<a href=\"{}\">{}</a>", xml(href), xml(&c.scenario)),
-            None => xml(&c.scenario),
-        };
-        let num =
-            |v: Option<f64>, p: usize| v.map(|v| format!("{v:.p$}")).unwrap_or_else(|| "-".into());
-        let class = c.verdict.as_str();
-        let _ = writeln!(
-            h,
-            "<tr><td>{scen}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"{class}\">{class}</td><td>{}</td></tr>",
-            xml(&c.case),
-            num(c.itse_cm2_s2, 1),
-            num(c.max_abs_error_after_transient_cm, 4),
-            xml(&c.failures.join("; "))
-        );
+    let body = html! {
+        h1 { (title) }
+        p { (cases.len()) " checks: " (counts.line()) "." }
+        table {
+            tr { @for h in HEADINGS { th { (h) } } }
+            @for c in cases { (row(c)) }
+        }
+    };
+    document(title, STYLE, body)
+}
+
+/// A case's row: the scenario (linking its report when it has one), the case, its two numbers
+/// (`-` for a comparison), the verdict (also the cell's class) and why.
+fn row(c: &SuiteCase) -> Markup {
+    let num =
+        |v: Option<f64>, p: usize| v.map(|v| format!("{v:.p$}")).unwrap_or_else(|| "-".into());
+    let class = c.verdict.as_str();
+    html! {
+        tr {
+            td {
+                @match &c.report_href {
+                    Some(href) => a href=(href) { (c.scenario) },
+                    None => (c.scenario),
+                }
+            }
+            td { (c.case) }
+            td { (num(c.itse_cm2_s2, 1)) }
+            td { (num(c.max_abs_error_after_transient_cm, 4)) }
+            td class=(class) { (class) }
+            td { (c.failures.join("; ")) }
+        }
     }
-    h.push_str("</table></body></html>\n");
-    h
 }
 
 #[cfg(test)]
@@ -73,5 +84,24 @@ mod tests {
             h.contains("4 checks: 1 pass, 1 fail, 1 ungated, 1 error."),
             "{h}"
         );
+    }
+
+    #[test]
+    fn a_hostile_scenario_and_controller_name_is_escaped() {
+        let hostile = "<script>&\"'";
+        let escaped = "&lt;script&gt;&amp;&quot;'";
+        let mut all = cases();
+        all[0].scenario = hostile.into();
+        all[0].case = hostile.into();
+        all[0].report_href = Some(format!("{hostile}/report.html"));
+        all[1].failures = vec![hostile.into()];
+        let h = index_html(hostile, &all);
+        assert!(!h.contains("<script"), "{h}");
+        assert!(h.contains(&format!("<title>{escaped}</title>")), "{h}");
+        assert!(h.contains(&format!("<h1>{escaped}</h1>")), "{h}");
+        assert!(h.contains(&format!(
+            "<tr><td><a href=\"{escaped}/report.html\">{escaped}</a></td><td>{escaped}</td>"
+        )));
+        assert!(h.contains(&format!("<td>{escaped}</td></tr>")), "{h}");
     }
 }

@@ -4,7 +4,10 @@ use super::SuiteCase;
 use crate::verdict::{Counts, Word};
 use std::fmt::Write;
 
-pub(super) fn xml(s: &str) -> String {
+/// Escapes text for XML content and attributes. JUnit XML stays string building, unlike the HTML
+/// pages: maud writes HTML (its doctype, HTML's void elements), and a few fixed XML lines with one
+/// escaper are clearer than a second template crate or an XML writer for them.
+fn xml(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
