@@ -101,10 +101,14 @@ fn check_exits_0_when_every_threshold_holds() {
     assert!(stdout.contains("every threshold set holds"), "{stdout}");
     // The suite's index page and JUnit XML, a testcase per controller and comparison.
     let junit = std::fs::read_to_string(dir.join("junit.xml")).unwrap();
-    assert!(
-        junit.contains("<testsuite name=\"paper-flood\" tests=\"3\" failures=\"0\""),
-        "{junit}"
-    );
+    let doc = roxmltree::Document::parse(&junit).unwrap();
+    let suite = doc
+        .descendants()
+        .find(|n| n.has_tag_name("testsuite"))
+        .unwrap();
+    assert_eq!(suite.attribute("name"), Some("paper-flood"), "{junit}");
+    assert_eq!(suite.attribute("tests"), Some("3"), "{junit}");
+    assert_eq!(suite.attribute("failures"), Some("0"), "{junit}");
     let index = std::fs::read_to_string(dir.join("index.html")).unwrap();
     assert!(index.contains("paper-flood/report.html"), "{index}");
     assert!(dir.join("paper-flood/report.html").is_file());
@@ -214,8 +218,9 @@ fn check_of_two_files_with_one_scenario_name_keeps_both_folders_and_both_suites(
     assert_eq!(sum("paper-sinusoid")["run_length_s"], 300.0);
     assert_eq!(sum("paper-sinusoid-2")["run_length_s"], 360.0);
     let junit = std::fs::read_to_string(out.join("junit.xml")).unwrap();
-    let suites = junit.matches("<testsuite name=").count();
-    assert_eq!(suites, 2, "{junit}");
+    let doc = roxmltree::Document::parse(&junit).unwrap();
+    let suites = doc.descendants().filter(|n| n.has_tag_name("testsuite"));
+    assert_eq!(suites.count(), 2, "{junit}");
     assert!(
         junit.contains("b.toml"),
         "the second suite names its file: {junit}"
