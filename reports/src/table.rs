@@ -1,6 +1,12 @@
 //! The fixed-width table `tidebench run` prints: one row per controller, the paper's figure beside.
+//!
+//! Laid out by `comfy-table` in a style of its own (`STYLE`): no borders, two spaces between
+//! columns, the header's two lines (names over units) above a rule of `-`, the look the
+//! hand-written table had. Columns are as wide as their cells look, not as their bytes count:
+//! a controller named in non-ASCII letters keeps its row aligned.
 
 use crate::TrackingMetrics;
+use comfy_table::{CellAlignment, LineStyle, Table, TableStyle};
 use std::fmt::Write;
 
 /// One row of the table.
@@ -29,73 +35,71 @@ fn num(x: f64, decimals: usize) -> String {
     }
 }
 
-/// Renders the rows as a plain-text table with a units line.
+/// Each column's name and unit, the header's two lines.
+const COLUMNS: [(&str, &str); 13] = [
+    ("controller", ""),
+    ("ITSE", "cm2 s2"),
+    ("paper ITSE", "cm2 s2"),
+    ("ISE", "cm2 s"),
+    ("IAE", "cm s"),
+    ("ITAE", "cm s2"),
+    ("RMS e", "cm"),
+    ("max|e|", "cm"),
+    ("max|e| >tr", "cm"),
+    ("TV(u)", "steps"),
+    ("reversals", ""),
+    ("x real time", ""),
+    ("verdict", ""),
+];
+
+/// No borders and no lines between columns (their padding parts them); a rule under the header
+/// as wide as the cells.
+const STYLE: TableStyle = TableStyle::new().header_separator(LineStyle::none().fill('-'));
+
+/// Spaces before each column but the first.
+const GAP: u16 = 2;
+
+/// One row's cells, in the order of [`COLUMNS`].
+fn cells(r: &Row<'_>) -> [String; 13] {
+    let m = r.metrics;
+    [
+        r.controller.to_string(),
+        num(m.itse_cm2_s2, 1),
+        r.paper_itse_cm2_s2
+            .map(|p| num(p, 0))
+            .unwrap_or_else(|| "-".into()),
+        num(m.ise_cm2_s, 4),
+        num(m.iae_cm_s, 3),
+        num(m.itae_cm_s2, 1),
+        num(m.rms_error_cm, 4),
+        num(m.max_abs_error_cm, 4),
+        num(m.max_abs_error_after_transient_cm, 4),
+        num(m.tv_u_steps, 0),
+        format!("{}", m.reversals),
+        num(r.real_time_factor, 0),
+        r.verdict.to_string(),
+    ]
+}
+
+/// Renders the rows as a plain-text table under `title`: names and units, a rule, a line per
+/// row; the controller left-aligned, every other column right-aligned, each line indented by two.
 pub fn render(title: &str, rows: &[Row<'_>]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "{title}");
-    let header = [
-        "controller",
-        "ITSE",
-        "paper ITSE",
-        "ISE",
-        "IAE",
-        "ITAE",
-        "RMS e",
-        "max|e|",
-        "max|e| >tr",
-        "TV(u)",
-        "reversals",
-        "x real time",
-        "verdict",
-    ];
-    let units = [
-        "", "cm2 s2", "cm2 s2", "cm2 s", "cm s", "cm s2", "cm", "cm", "cm", "steps", "", "", "",
-    ];
-    let mut cells: Vec<Vec<String>> = vec![
-        header.iter().map(|h| h.to_string()).collect(),
-        units.iter().map(|u| u.to_string()).collect(),
-    ];
-    for r in rows {
-        let m = r.metrics;
-        cells.push(vec![
-            r.controller.to_string(),
-            num(m.itse_cm2_s2, 1),
-            r.paper_itse_cm2_s2
-                .map(|p| num(p, 0))
-                .unwrap_or_else(|| "-".into()),
-            num(m.ise_cm2_s, 4),
-            num(m.iae_cm_s, 3),
-            num(m.itae_cm_s2, 1),
-            num(m.rms_error_cm, 4),
-            num(m.max_abs_error_cm, 4),
-            num(m.max_abs_error_after_transient_cm, 4),
-            num(m.tv_u_steps, 0),
-            format!("{}", m.reversals),
-            num(r.real_time_factor, 0),
-            r.verdict.to_string(),
-        ]);
+    let mut t = Table::new();
+    t.load_style(STYLE);
+    t.set_header(COLUMNS.map(|(name, unit)| format!("{name}\n{unit}")));
+    t.add_rows(rows.iter().map(cells));
+    for (i, column) in t.column_iter_mut().enumerate() {
+        let first = i == 0;
+        column.set_padding((if first { 0 } else { GAP }, 0));
+        column.set_cell_alignment(if first {
+            CellAlignment::Left
+        } else {
+            CellAlignment::Right
+        });
     }
-    let ncol = header.len();
-    let widths: Vec<usize> = (0..ncol)
-        .map(|c| cells.iter().map(|row| row[c].len()).max().unwrap_or(0))
-        .collect();
-    for (i, row) in cells.iter().enumerate() {
-        let line: Vec<String> = row
-            .iter()
-            .enumerate()
-            .map(|(c, v)| {
-                if c == 0 {
-                    format!("{v:<w$}", w = widths[c])
-                } else {
-                    format!("{v:>w$}", w = widths[c])
-                }
-            })
-            .collect();
-        let _ = writeln!(s, "  {}", line.join("  ").trim_end());
-        if i == 1 {
-            let total: usize = widths.iter().sum::<usize>() + 2 * (ncol - 1);
-            let _ = writeln!(s, "  {}", "-".repeat(total));
-        }
+    let mut s = format!("{title}\n");
+    for line in t.lines() {
+        let _ = writeln!(s, "  {}", line.trim_end());
     }
     s
 }
@@ -105,6 +109,17 @@ mod tests {
     use super::*;
     use crate::MetricsAccumulator;
     use wire::{Seconds, Steps};
+    /// The look the hand-written table had, byte for byte: a column's name over its unit,
+    /// a rule as wide as the cells, the controller left-aligned and the rest right-aligned,
+    /// two spaces between columns and before the first, no trailing spaces.
+    const EXPECTED: &str = concat!(
+        "title\n",
+        "  controller      ITSE  paper ITSE     ISE    IAE   ITAE   RMS e  max|e|  max|e| >tr  TV(u)  reversals  x real time  verdict\n",
+        "                cm2 s2      cm2 s2   cm2 s   cm s  cm s2      cm      cm          cm  steps\n",
+        "  --------------------------------------------------------------------------------------------------------------------------\n",
+        "  PI (Table 3)     0.0        9980  0.0250  0.050    0.0  0.5000  0.5000      0.5000      0          0        23263     pass\n",
+        "  i-PI             0.0        9980  0.0250  0.050    0.0  0.5000  0.5000      0.5000      0          0        23263  ungated\n",
+    );
 
     #[test]
     fn a_huge_metric_is_one_short_cell_in_exponent_form() {
@@ -139,5 +154,40 @@ mod tests {
         assert_eq!(t.lines().count(), 1 + 2 + 1 + 2);
         assert!(t.contains("55060"));
         assert!(t.contains("fail"));
+    }
+
+    #[test]
+    fn the_look_names_over_units_a_rule_and_right_aligned_numbers() {
+        let mut acc = MetricsAccumulator::new(Seconds(0.0));
+        acc.push(Seconds(0.0), 0.5, Steps(3), Seconds(0.1));
+        let m = acc.finish();
+        let row = |controller, verdict| Row {
+            controller,
+            metrics: &m,
+            paper_itse_cm2_s2: Some(9980.0),
+            real_time_factor: 23263.4,
+            verdict,
+        };
+        let t = render(
+            "title",
+            &[row("PI (Table 3)", "pass"), row("i-PI", "ungated")],
+        );
+        assert_eq!(t, EXPECTED, "\n{t}");
+    }
+
+    #[test]
+    fn a_non_ascii_name_keeps_its_row_aligned() {
+        let m = MetricsAccumulator::new(Seconds(0.0)).finish();
+        let row = |controller| Row {
+            controller,
+            metrics: &m,
+            paper_itse_cm2_s2: None,
+            real_time_factor: 1.0,
+            verdict: "pass",
+        };
+        let t = render("title", &[row("Kühn PI"), row("Kuhn PI")]);
+        let widths: Vec<usize> = t.lines().skip(1).map(|l| l.chars().count()).collect();
+        assert_eq!(widths[0], widths[3], "{t}");
+        assert_eq!(widths[3], widths[4], "{t}");
     }
 }
