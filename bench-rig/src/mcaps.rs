@@ -33,7 +33,9 @@ impl Readahead {
     /// Starts reading `recording` (the file name in the summary) from `out_dir`.
     pub fn start(&mut self, out_dir: &Path, recording: &str) {
         let path = out_dir.join(recording);
-        let read = std::thread::spawn(move || Columns::read(&path).map_err(|e| e.to_string()));
+        let read = std::thread::spawn(move || {
+            Columns::read_keeping_cells(&path).map_err(|e| e.to_string())
+        });
         self.reads.push((recording.to_string(), read));
     }
 

@@ -17,6 +17,30 @@ pub struct Columns {
     /// text; `None` for an all-numeric column.
     pub text: Vec<Option<Vec<String>>>,
     index: HashMap<String, usize>,
+    /// Every cell's text as the file has it, per column, when read with
+    /// [`Columns::parse_keeping_cells`] (empty otherwise).
+    cells: Vec<CellText>,
+}
+
+/// One column's cells as text: one arena and each cell's end in it, so a writer can re-emit a
+/// number exactly as the recording printed it instead of formatting it again.
+#[derive(Debug, Clone, Default)]
+struct CellText {
+    arena: String,
+    ends: Vec<usize>,
+}
+
+impl CellText {
+    fn push(&mut self, cell: &str) {
+        self.arena.push_str(cell);
+        self.ends.push(self.arena.len());
+    }
+
+    fn get(&self, row: usize) -> Option<&str> {
+        let end = *self.ends.get(row)?;
+        let start = row.checked_sub(1).map_or(0, |r| self.ends[r]);
+        self.arena.get(start..end)
+    }
 }
 
 /// Appends one cell: its number (NaN for text), and its text once the column has had a cell
@@ -68,6 +92,23 @@ impl Columns {
     /// Parses CSV text (comma separated, one header line; RFC 4180 quoting, through the `csv`
     /// crate).
     pub fn parse(text: &str, origin: &str) -> Result<Columns, ColumnsError> {
+        Self::parse_with(text, origin, false)
+    }
+
+    /// [`Columns::parse`], keeping every cell's text as the file has it too
+    /// ([`Columns::cell_text`]): for a writer that re-emits the numbers (the MCAP's messages)
+    /// without formatting each again, which was most of the MCAP's cost.
+    pub fn parse_keeping_cells(text: &str, origin: &str) -> Result<Columns, ColumnsError> {
+        Self::parse_with(text, origin, true)
+    }
+
+    /// The text of row `row`'s cell in column `column` (trimmed), when read with
+    /// [`Columns::parse_keeping_cells`]; `None` otherwise or out of range.
+    pub fn cell_text(&self, column: usize, row: usize) -> Option<&str> {
+        self.cells.get(column)?.get(row)
+    }
+
+    fn parse_with(text: &str, origin: &str, keep_cells: bool) -> Result<Columns, ColumnsError> {
         let mut r = csv::ReaderBuilder::new()
             .has_headers(true)
             .comment(Some(b'#'))
@@ -85,6 +126,7 @@ impl Columns {
         };
         let mut data = vec![Vec::new(); names.len()];
         let mut text_cells: Vec<Option<Vec<String>>> = vec![None; names.len()];
+        let mut cells = vec![CellText::default(); if keep_cells { names.len() } else { 0 }];
         let mut rec = csv::StringRecord::new();
         loop {
             match r.read_record(&mut rec) {
@@ -106,6 +148,9 @@ impl Columns {
             }
             for (c, cell) in rec.iter().enumerate() {
                 push_cell(&mut data[c], &mut text_cells[c], cell.trim());
+                if let Some(kept) = cells.get_mut(c) {
+                    kept.push(cell.trim());
+                }
             }
         }
         let index = names
@@ -118,6 +163,7 @@ impl Columns {
             data,
             text: text_cells,
             index,
+            cells,
         })
     }
 
@@ -139,6 +185,17 @@ impl Columns {
                 }
             })?;
         Self::parse(&text, &path.display().to_string())
+    }
+
+    /// [`Columns::read`] with every cell's text kept ([`Columns::parse_keeping_cells`]).
+    pub fn read_keeping_cells(path: &Path) -> Result<Columns, ColumnsError> {
+        let text = intake::read_to_string_with(path, intake::RECORDING, &mut |_| {}).map_err(
+            |source| ColumnsError::Io {
+                path: path.display().to_string(),
+                source,
+            },
+        )?;
+        Self::parse_keeping_cells(&text, &path.display().to_string())
     }
 
     /// The column called `name`, if any.

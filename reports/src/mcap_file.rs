@@ -12,6 +12,7 @@ use std::io::BufWriter;
 use std::path::Path;
 
 /// What goes into the file besides the columns.
+#[derive(Clone, Debug, Default)]
 pub struct McapExtras {
     /// Name of the time column (seconds).
     pub time_column: String,
@@ -200,7 +201,12 @@ fn period_message(msg: &mut String, cols: &Columns, row: usize) -> u64 {
             None => {
                 let v = cols.data[i][row];
                 if v.is_finite() {
-                    msg.push_str(buf.format_finite(v));
+                    // the recording's own digits when they are a JSON number (the recorder
+                    // prints ryu's shortest round trip, so they are this very value); else ryu
+                    match cols.cell_text(i, row).filter(|t| is_json_number(t)) {
+                        Some(digits) => msg.push_str(digits),
+                        None => msg.push_str(buf.format_finite(v)),
+                    }
                 } else {
                     msg.push_str("null");
                     non_finite += 1;
@@ -210,6 +216,43 @@ fn period_message(msg: &mut String, cols: &Columns, row: usize) -> u64 {
     }
     msg.push('}');
     non_finite
+}
+
+/// Whether `s` is a number by JSON's grammar (RFC 8259 section 6):
+/// `-? (0 | [1-9][0-9]*) (. [0-9]+)? ([eE] [+-]? [0-9]+)?`; `.5`, `1.`, `+1`, `inf` are not.
+fn is_json_number(s: &str) -> bool {
+    let b = s.as_bytes();
+    let mut i = usize::from(b.first() == Some(&b'-'));
+    let digits = |i: &mut usize| {
+        let from = *i;
+        while b.get(*i).is_some_and(u8::is_ascii_digit) {
+            *i += 1;
+        }
+        *i - from
+    };
+    match b.get(i) {
+        Some(b'0') => i += 1,
+        Some(c) if c.is_ascii_digit() => {
+            digits(&mut i);
+        }
+        _ => return false,
+    }
+    if b.get(i) == Some(&b'.') {
+        i += 1;
+        if digits(&mut i) == 0 {
+            return false;
+        }
+    }
+    if matches!(b.get(i), Some(b'e' | b'E')) {
+        i += 1;
+        if matches!(b.get(i), Some(b'+' | b'-')) {
+            i += 1;
+        }
+        if digits(&mut i) == 0 {
+            return false;
+        }
+    }
+    i == b.len()
 }
 
 /// What an MCAP file carries besides its messages: its attachments (name, bytes) and its
@@ -333,5 +376,94 @@ mod tests {
         assert_eq!(p.attachment("scenario.toml"), Some(&b"[scenario]"[..]));
         assert_eq!(p.meta("verdicts", "itse_cm2_s2"), Some("pass"));
         assert_eq!(p.attachment("model.toml"), None);
+    }
+
+    #[test]
+    fn only_numbers_by_jsons_grammar_are_json_numbers() {
+        for yes in [
+            "0",
+            "-0.0",
+            "1.5",
+            "1008892",
+            "1e-7",
+            "3.0000000000000004",
+            "2E+5",
+            "-1.25e10",
+        ] {
+            assert!(is_json_number(yes), "{yes}");
+        }
+        for no in [
+            "", "-", ".5", "1.", "+1", "01", "1e", "1e+", "inf", "NaN", "1.5x", " 1",
+        ] {
+            assert!(!is_json_number(no), "{no}");
+        }
+    }
+
+    /// Every message of `cols` written as MCAP, as (raw bytes, parsed JSON).
+    fn messages(cols: &Columns, tag: &str) -> Vec<(String, serde_json::Value)> {
+        let path =
+            std::env::temp_dir().join(format!("tidebench-mcap-{tag}-{}.mcap", std::process::id()));
+        let extras = McapExtras {
+            time_column: "t_s".into(),
+            topic_prefix: "/tidebench/test".into(),
+            ..McapExtras::default()
+        };
+        write_mcap(&path, cols, &extras).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| {
+                let m = m.unwrap();
+                let raw = String::from_utf8(m.data.to_vec()).unwrap();
+                let v = serde_json::from_str(&raw).unwrap();
+                (raw, v)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn messages_from_kept_cells_carry_the_recordings_digits_and_reformat_what_json_refuses() {
+        let csv = "t_s,y_cm,u_steps\n0,.5,1008892\n0.1,1e-7,1.\n0.2,3.0000000000000004,-0.0\n";
+        let kept = Columns::parse_keeping_cells(csv, "x").unwrap();
+        let plain = Columns::parse(csv, "x").unwrap();
+        assert_eq!(kept.cell_text(1, 1), Some("1e-7"));
+        assert_eq!(
+            plain.cell_text(1, 1),
+            None,
+            "the instrument: plain parsing keeps no text"
+        );
+        let (with, without) = (messages(&kept, "kept"), messages(&plain, "plain"));
+        assert_eq!(with.len(), 3);
+        for (row, ((raw, v), (_, w))) in with.iter().zip(&without).enumerate() {
+            for (c, name) in kept.names.iter().enumerate() {
+                let x = kept.data[c][row];
+                assert_eq!(
+                    v[name].as_f64().map(f64::to_bits),
+                    Some(x.to_bits()),
+                    "{raw}"
+                );
+                let reformatted = w[name].as_f64().map(f64::to_bits);
+                assert_eq!(
+                    reformatted,
+                    Some(x.to_bits()),
+                    "kept and re-formatted: one value"
+                );
+            }
+        }
+        assert!(with[1].0.contains("\"y_cm\":1e-7"), "{}", with[1].0);
+        assert!(
+            with[0].0.contains("\"u_steps\":1008892,")
+                || with[0].0.ends_with("\"u_steps\":1008892}")
+        );
+        assert!(
+            with[0].0.contains("\"y_cm\":0.5"),
+            "`.5` is no JSON number: ryu writes it"
+        );
+        assert!(
+            with[1].0.contains("\"u_steps\":1.0"),
+            "`1.` neither: {}",
+            with[1].0
+        );
     }
 }
