@@ -26,6 +26,7 @@ mod report_in_browser;
 mod saint_venant_loop;
 mod sane_values;
 mod shipped;
+mod spreadsheet;
 mod sweep;
 mod tune;
 mod verdicts;
