@@ -244,33 +244,40 @@ fn progress_every_s() -> f64 {
 static PROGRESS: std::sync::Mutex<Option<(std::time::Instant, std::time::Instant)>> =
     std::sync::Mutex::new(None);
 
-/// Progress of a job of `total` steps on stderr: a bar redrawn in place on a terminal; in a log
-/// (not a terminal) a line `progress: 40 of 200 (20 %), 12 s` at most every
+/// The terminal's progress bar of the current job, while it runs.
+static BAR: std::sync::Mutex<Option<indicatif::ProgressBar>> = std::sync::Mutex::new(None);
+
+/// Progress of a job of `total` steps on stderr: on a terminal an `indicatif` bar (steps, rate,
+/// elapsed and time left, redrawn at its own pace however often this is called); in a log (not
+/// a terminal) a line `progress: 40 of 200 (20 %), 12 s` at most every
 /// [`PROGRESS_LINE_EVERY_S`] and at the end, so a long sweep or run is never silent there.
-///
-/// Hand-written rather than `indicatif`: the library reports through a plain
-/// `Fn(usize, usize)` (it knows no terminal), and the bar is these few lines.
+/// The library reports through a plain `Fn(usize, usize)`: it knows no terminal.
 pub fn progress(done: usize, total: usize) {
-    use std::io::{IsTerminal, Write};
-    let mut e = std::io::stderr();
+    use std::io::IsTerminal;
     if total == 0 {
         return;
     }
-    if !e.is_terminal() {
+    if !std::io::stderr().is_terminal() {
         return progress_line(done, total);
     }
-    let width = 40;
-    let filled = done.min(total) * width / total;
-    let _ = write!(
-        e,
-        "\r[{}{}] {done}/{total}",
-        "#".repeat(filled),
-        " ".repeat(width - filled)
-    );
-    if done == total {
-        let _ = writeln!(e);
+    let mut bar = BAR.lock().unwrap_or_else(|p| p.into_inner());
+    let b = bar.get_or_insert_with(|| {
+        indicatif::ProgressBar::new(total as u64).with_style(
+            indicatif::ProgressStyle::with_template(
+                "[{bar:40}] {pos}/{len} ({per_sec}, {elapsed} elapsed, {eta} left)",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("#>-"),
+        )
+    });
+    b.set_length(total as u64);
+    b.set_position(done.min(total) as u64);
+    if done >= total {
+        b.finish();
+        // indicatif leaves the cursor after the finished bar: what is said next starts a line
+        eprintln!();
+        *bar = None;
     }
-    let _ = e.flush();
 }
 
 /// [`progress`] in a log: a line when [`PROGRESS_LINE_EVERY_S`] have passed, and at the end.

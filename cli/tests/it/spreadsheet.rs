@@ -93,10 +93,19 @@ fn libreoffice_calc_opens_a_recording_on_its_defaults_with_every_number_a_number
     let rows = sheet_rows(&unzip(&xlsx, "xl/worksheets/sheet1.xml"));
     // the instrument: the header row is text (shared strings), as a number column never is
     assert!(rows[0].iter().all(|c| c.kind == "s"), "the header is text");
-    assert_eq!(rows.len(), 1 + want.rows(), "a row per period and the header");
+    assert_eq!(
+        rows.len(),
+        1 + want.rows(),
+        "a row per period and the header"
+    );
     assert_eq!(want.rows(), 300);
     for (r, row) in rows[1..].iter().enumerate() {
-        assert_eq!(row.len(), want.names.len(), "row {}: a cell per column", r + 2);
+        assert_eq!(
+            row.len(),
+            want.names.len(),
+            "row {}: a cell per column",
+            r + 2
+        );
         for (c, cell) in row.iter().enumerate() {
             let name = &want.names[c];
             if want.text[c].is_some() {

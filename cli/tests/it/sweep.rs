@@ -201,3 +201,39 @@ fn the_itse_figure_has_a_log_axis_and_the_line_of_its_itse_gate() {
     assert!(!texts.iter().any(|t| t.contains("&lt;= 0.1")), "{texts:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_sweep_on_a_terminal_draws_a_progress_bar_and_in_a_log_writes_lines() {
+    // `script` (util-linux) gives the sweep a terminal: a pseudo-terminal as stdout and stderr
+    let has_script = std::process::Command::new("script")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has_script {
+        return testkit::require("script (util-linux)", "`script --version` does not run");
+    }
+    let dir = std::env::temp_dir().join(format!("tidebench-sweep-tty-{}", std::process::id()));
+    let sc = small(&dir, |t| t.replace("runs = 12", "runs = 2"));
+    let cmd = format!(
+        "{} sweep {} --out {}",
+        env!("CARGO_BIN_EXE_tidebench"),
+        sc.display(),
+        dir.join("o").display()
+    );
+    let o = std::process::Command::new("script")
+        .args(["-qec", &cmd, "/dev/null"])
+        .env("TERM", "xterm")
+        .output()
+        .unwrap();
+    let tty = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{tty}");
+    // the instrument: the sweep did run and say so on the terminal
+    assert!(tty.contains("sweep robustness: 2 runs"), "{tty}");
+    assert!(tty.contains("] 2/2 ("), "a finished bar: {tty}");
+    assert!(tty.contains("elapsed"), "{tty}");
+    assert!(
+        !tty.contains("progress: 2 of 2"),
+        "no log lines on a terminal: {tty}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
