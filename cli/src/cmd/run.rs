@@ -32,6 +32,7 @@ pub struct RunArgs {
 
 /// Runs the scenario and writes its outputs.
 pub fn run(a: &RunArgs) -> Result<Status, CliError> {
+    let started = std::time::Instant::now();
     crate::out::set_json(a.json);
     let hil = &a.hil;
     let ignored = hil.zenoh_only_set();
@@ -82,6 +83,7 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
     say_raw!("{}", summary::table(&s));
     say!("  wrote {}", dir.join("summary.json").display());
     publish::publish(&sc, &s, dir, fidelity, ahead)?;
+    say!("  {}", end_to_end(started.elapsed().as_secs_f64(), &s));
     crate::out::emit_json(&s)?;
     if a.strict && s.verdict == reports::verdict::Word::Fail {
         for f in summary::failures(&s) {
@@ -95,4 +97,17 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
         return Ok(Status::Finding);
     }
     Ok(Status::Done)
+}
+
+/// The run's own timing: `<t> s end to end, <r> x its control loops' <l> s` (the loops: each
+/// controller's `wall_time_s` in summary.json, the whole: this command from its start to the
+/// last file written, identification, figures and MCAP included).
+fn end_to_end(total_s: f64, s: &summary::Summary) -> String {
+    let loops_s: f64 = s.controllers.iter().map(|c| c.run.wall_time_s).sum();
+    let ratio = if loops_s > 0.0 {
+        format!("{:.2}", total_s / loops_s)
+    } else {
+        "-".into()
+    };
+    format!("{total_s:.3} s end to end, {ratio} x its control loops' {loops_s:.3} s")
 }

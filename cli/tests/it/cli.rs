@@ -46,6 +46,27 @@ fn run_without_arguments_uses_the_embedded_paper_sinusoid_and_writes_summary_and
         assert_eq!(lines, 1 + 14_400, "{}", rec.display());
         assert!(c["real_time_factor"].as_f64().unwrap() > 1.0);
     }
+    // the run times itself: end to end beside its loops (summary.json's wall_time_s), as a ratio
+    let line = stdout
+        .lines()
+        .find(|l| l.contains("s end to end, "))
+        .unwrap_or_else(|| panic!("no end-to-end line: {stdout}"));
+    let nums: Vec<f64> = line
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    let [total_s, ratio, loops_s] = nums[..] else {
+        panic!("{line}")
+    };
+    let summed: f64 = summary["controllers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["wall_time_s"].as_f64().unwrap())
+        .sum();
+    assert!((loops_s - summed).abs() <= 0.0005, "{line} vs {summed}");
+    assert!((ratio - total_s / loops_s).abs() <= 0.01 + 0.0005 * ratio, "{line}");
+    assert!(total_s > loops_s, "the whole includes its loops: {line}");
 }
 
 #[test]
