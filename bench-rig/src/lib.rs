@@ -15,6 +15,8 @@
 //! - [`replay`]: re-run a controller on a recorded sensor stream, report the first divergence
 //!   (a damaged recording refused, a cut one "truncated"; a killed run's from `--scenario`).
 //! - [`report`]: report.html, its figures and the MCAP recordings.
+//! - [`parquets`]: the Parquet copies of a run's recordings (`--parquet`), typed, with units and
+//!   end record.
 //! - [`alpha_bound`]: the alpha stability bound against the plain i-PI on the flume (issue 7).
 //! - [`conceal`]: the independent concealed-effect suite for the flume diagnosis (own
 //!   hydraulics and hidden effects around the full-fidelity drive, closed loop with the PI).
@@ -34,6 +36,7 @@ pub mod foxglove;
 pub mod identify;
 pub mod laws;
 pub mod mcaps;
+pub mod parquets;
 pub mod recording;
 pub mod replay;
 pub mod report;

@@ -134,6 +134,18 @@ impl RecorderOptions {
     }
 }
 
+/// The columns the recorder writes as whole numbers, each with whether it can be negative
+/// (`u_steps`); every other column is a float or, `health` and the flags column, text. A
+/// Parquet copy of the recording types its columns by this ([`crate::parquets`]).
+pub const INTEGER_COLUMNS: [(&str, bool); 6] = [
+    ("seq", false),
+    ("u_steps", true),
+    ("saturated", false),
+    ("sample_valid", false),
+    ("fault_active", false),
+    ("fault_effect", false),
+];
+
 /// Numbers per row besides the integer columns: t, yr, dyr, y, e, u_unlimited, f_hat, dy_hat.
 const FIXED_F64: usize = 8;
 

@@ -1,5 +1,6 @@
 //! What `run` and `check` write beside summary.json: report.html with its figures, the MCAP
-//! recordings, and the rows of the check's index.html and junit.xml.
+//! recordings (and, asked, the Parquet ones), and the rows of the check's index.html and
+//! junit.xml.
 
 use crate::error::CliError;
 use bench_rig::scenario::{FidelitySpec, Scenario};
@@ -10,14 +11,16 @@ use std::path::Path;
 /// Why a controller is `ungated` (JUnit's `<skipped>` message, index.html's "why").
 pub const UNGATED: &str = "no threshold is set for this controller ([controller.thresholds] or [faults.must_hold]): ungated, not passed";
 
-/// Writes report.html, its figures and the MCAP recordings beside summary.json, from the
-/// recordings `ahead` has been reading since each run ended (any it has not started, read now).
+/// Writes report.html, its figures and the MCAP recordings beside summary.json, and with
+/// `parquet` the Parquet recordings, from the recordings `ahead` has been reading since each run
+/// ended (any it has not started, read now).
 pub fn publish(
     sc: &Scenario,
     s: &Summary,
     dir: &Path,
     fidelity: Option<FidelitySpec>,
     ahead: bench_rig::mcaps::Readahead,
+    parquet: bool,
 ) -> Result<(), CliError> {
     let report_err = |e: String| CliError::Run(format!("report: {e}"));
     let plant = summary::plant_for(sc, fidelity).map_err(|e| report_err(e.to_string()))?;
@@ -28,17 +31,25 @@ pub fn publish(
         .zip(&recordings)
         .map(|(c, cols)| (c.run.recording.as_str(), cols))
         .collect();
-    // The MCAPs on a second thread while the figures are drawn: two cores, two jobs.
-    let (report, mcaps) = std::thread::scope(|scope| {
-        let mcaps = scope.spawn(|| bench_rig::mcaps::write(sc, s, dir, &recordings));
+    // The MCAPs (then the Parquets) on a second thread while the figures are drawn: two cores,
+    // two jobs.
+    let (report, recordings_written) = std::thread::scope(|scope| {
+        let files = scope.spawn(|| {
+            let mcaps = bench_rig::mcaps::write(sc, s, dir, &recordings)?;
+            let parquets = match parquet {
+                true => bench_rig::parquets::write(s, dir, &recordings)?,
+                false => Vec::new(),
+            };
+            Ok::<_, String>((mcaps, parquets))
+        });
         let report = bench_rig::report::write(sc, &plant, s, &read, dir);
-        let mcaps = mcaps
+        let files = files
             .join()
-            .unwrap_or_else(|_| Err("the MCAP writer panicked".into()));
-        (report, mcaps)
+            .unwrap_or_else(|_| Err("the MCAP or Parquet writer panicked".into()));
+        (report, files)
     });
     let report = report.map_err(|e| report_err(e.to_string()))?;
-    let mcaps = mcaps.map_err(report_err)?;
+    let (mcaps, parquets) = recordings_written.map_err(report_err)?;
     for (name, st) in &mcaps {
         if st.non_finite > 0 || st.dropped_rows > 0 {
             say!(
@@ -54,6 +65,9 @@ pub fn publish(
         report.figures.len(),
         mcaps.len()
     );
+    if parquet {
+        say!("  wrote {} Parquet recordings", parquets.len());
+    }
     Ok(())
 }
 

@@ -11,6 +11,8 @@
 //! - [`suite`]: the index page and JUnit XML of a `tidebench check` suite.
 //! - [`verdict`]: the one verdict vocabulary (pass, fail, ungated, error) every output uses.
 //! - [`mcap_file`]: a recording as MCAP (a channel per signal with its unit, attachments, metadata).
+//! - [`parquet_file`]: a recording as Parquet (a typed column per signal, units and end record as
+//!   metadata).
 //!
 //! Architecture invariant: this crate knows numbers and their units, not the plant, the controller
 //! or how a run was transported.
@@ -21,6 +23,7 @@ pub mod html;
 pub mod mcap_file;
 pub mod metrics;
 pub mod page;
+pub mod parquet_file;
 pub mod suite;
 pub mod table;
 pub mod verdict;

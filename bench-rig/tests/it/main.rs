@@ -21,6 +21,7 @@ mod model_free_family;
 mod no_alloc;
 mod no_pass_on_nothing;
 mod paper_findings;
+mod parquet_recording;
 mod report_figures;
 mod rule_matches_scenarios;
 mod shipped_digests;

@@ -26,6 +26,11 @@ pub struct CheckArgs {
     /// with faults to this markdown file (docs/faults.md's tables).
     #[arg(long)]
     faults_table: Option<PathBuf>,
+    /// Also write each recording as Parquet, `recording-<controller>.parquet` beside its CSV:
+    /// every column under its CSV name (Float64, Int64/UInt64 for the integer columns, Utf8
+    /// for text), the units, scenario and end record (rows, digest) as file metadata.
+    #[arg(long)]
+    parquet: bool,
     /// Print the command's result as JSON on stdout (the tables and notes go to stderr).
     #[arg(long)]
     json: bool,
@@ -88,7 +93,7 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
             &mut load::reading_ahead(&mut ahead, load::timed_run),
         )?;
         say_raw!("{}", summary::table(&s));
-        publish::publish(sc, &s, dir, fidelity, ahead)?;
+        publish::publish(sc, &s, dir, fidelity, ahead, a.parquet)?;
         failed.extend(summary::failures(&s));
         let href = match &a.out {
             Some(_) => format!("{slug}/report.html"),

@@ -23,6 +23,11 @@ pub struct RunArgs {
     /// always gates).
     #[arg(long)]
     strict: bool,
+    /// Also write each recording as Parquet, `recording-<controller>.parquet` beside its CSV:
+    /// every column under its CSV name (Float64, Int64/UInt64 for the integer columns, Utf8
+    /// for text), the units, scenario and end record (rows, digest) as file metadata.
+    #[arg(long)]
+    parquet: bool,
     /// Print the command's result as JSON on stdout (the tables and notes go to stderr).
     #[arg(long)]
     json: bool,
@@ -82,7 +87,7 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
     };
     say_raw!("{}", summary::table(&s));
     say!("  wrote {}", dir.join("summary.json").display());
-    publish::publish(&sc, &s, dir, fidelity, ahead)?;
+    publish::publish(&sc, &s, dir, fidelity, ahead, a.parquet)?;
     say!("  {}", end_to_end(started.elapsed().as_secs_f64(), &s));
     crate::out::emit_json(&s)?;
     if a.strict && s.verdict == reports::verdict::Word::Fail {

@@ -1,7 +1,7 @@
 //! The README's command table says what `--help` says: every subcommand has a row and every row
 //! a subcommand, every option a row names exists, and a row's exit codes are its `--help`'s;
-//! and the README's description of a run's outputs names every file a run writes and every
-//! field of its summary.json.
+//! and the README's description of a run's outputs names every file a run writes (with
+//! `--parquet`, the optional files too) and every field of its summary.json.
 
 use crate::common::{repo, tidebench, tidebench_outside, tmp};
 use std::collections::BTreeSet;
@@ -120,8 +120,14 @@ fn the_readme_names_every_file_a_run_writes_and_every_field_of_its_summary() {
     let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
     let dir = tmp("readme-outputs");
     let out = dir.join("run");
-    let (code, stdout, stderr) =
-        tidebench_outside(&["run", "--duration-s", "300", "--out", out.to_str().unwrap()]);
+    let (code, stdout, stderr) = tidebench_outside(&[
+        "run",
+        "--duration-s",
+        "300",
+        "--parquet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{stdout}{stderr}");
     // A file's name as the README writes it: controllers' names stand as `<controller>`.
     let s: serde_json::Value =
