@@ -11,6 +11,7 @@ use crate::recording::{end, INTEGER_COLUMNS};
 use crate::summary::Summary;
 use reports::columns::Columns;
 use reports::parquet_file::{write_parquet, Kind, ParquetExtras, ParquetStats};
+use std::borrow::Borrow;
 use std::path::Path;
 
 /// The Parquet recording beside the CSV recording at `csv`: `recording-X.parquet`.
@@ -84,10 +85,11 @@ fn metadata(
 pub fn write(
     summary: &Summary,
     out_dir: &Path,
-    recordings: &[Columns],
+    recordings: &[impl Borrow<Columns>],
 ) -> Result<Vec<(String, ParquetStats)>, String> {
     let mut out = Vec::new();
     for (c, cols) in summary.controllers.iter().zip(recordings) {
+        let cols: &Columns = cols.borrow();
         let csv = out_dir.join(&c.run.recording);
         let extras = ParquetExtras {
             kinds: kinds(&cols.names),

@@ -71,7 +71,7 @@ pub fn reading_ahead<'a>(
 ) -> impl FnMut(&Scenario, &Plant, &ControllerSpec, &Path) -> Result<ControllerRun, RunError> + 'a {
     move |sc, plant, spec, dir| {
         let run = runner(sc, plant, spec, dir)?;
-        ahead.start(dir, &run.recording);
+        ahead.start(dir, &run.recording, &run.name);
         Ok(run)
     }
 }

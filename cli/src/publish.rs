@@ -24,18 +24,22 @@ pub fn publish(
 ) -> Result<(), CliError> {
     let report_err = |e: String| CliError::Run(format!("report: {e}"));
     let plant = summary::plant_for(sc, fidelity).map_err(|e| report_err(e.to_string()))?;
-    let recordings = ahead.finish(s, dir).map_err(report_err)?;
+    let (recordings, open): (Vec<_>, Vec<_>) = ahead
+        .finish(s, dir)
+        .map_err(report_err)?
+        .into_iter()
+        .unzip();
     let read: Vec<(&str, &reports::columns::Columns)> = s
         .controllers
         .iter()
         .zip(&recordings)
-        .map(|(c, cols)| (c.run.recording.as_str(), cols))
+        .map(|(c, cols)| (c.run.recording.as_str(), &**cols))
         .collect();
     // The MCAPs (then the Parquets) on a second thread while the figures are drawn: two cores,
     // two jobs.
     let (report, recordings_written) = std::thread::scope(|scope| {
         let files = scope.spawn(|| {
-            let mcaps = bench_rig::mcaps::write(sc, s, dir, &recordings)?;
+            let mcaps = bench_rig::mcaps::write_open(sc, s, dir, &recordings, open)?;
             let parquets = match parquet {
                 true => bench_rig::parquets::write(s, dir, &recordings)?,
                 false => Vec::new(),

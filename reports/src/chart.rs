@@ -223,9 +223,34 @@ pub fn render_text(panels: &[Chart<'_>], stem: &Path) -> Result<Rendered, ChartE
     let area = SVGBackend::with_string(&mut svg_text, size).into_drawing_area();
     draw_panels(area, panels, &data).map_err(err)?;
     std::fs::write(&svg, &svg_text).map_err(|e| err(format!("{}: {e}", svg.display())))?;
-    let area = BitMapBackend::new(&png, size).into_drawing_area();
+    let mut rgb = vec![0u8; 3 * size.0 as usize * size.1 as usize];
+    let area = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
     draw_panels(area, panels, &data).map_err(err)?;
+    write_png(&png, size, &rgb).map_err(|e| err(format!("{}: {e}", png.display())))?;
     Ok(Rendered { svg, png, svg_text })
+}
+
+/// Looks the figures' font up once, on this thread, before the workers start: plotters keeps a
+/// font found on the system in a cache every thread shares, but a thread that misses it asks
+/// fontconfig itself, and workers that start together all miss it (fontconfig's start was a
+/// tenth of the main job's figures, once per worker).
+fn warm_fonts() {
+    // An error here is the figures' own to report, on the first text they draw.
+    let _ = ("sans-serif", 16).into_font().box_size("0");
+}
+
+/// Writes an RGB image as PNG with png's fast deflate: a figure of flat colours and thin lines
+/// compresses almost as well as at the default level, in a fraction of the time (the default
+/// level was the largest part of drawing the main job's figures).
+fn write_png(path: &Path, size: (u32, u32), rgb: &[u8]) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| e.to_string())?;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), size.0, size.1);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.set_compression(png::Compression::Fast);
+    let mut w = enc.write_header().map_err(|e| e.to_string())?;
+    w.write_image_data(rgb).map_err(|e| e.to_string())?;
+    w.finish().map_err(|e| e.to_string())
 }
 
 fn draw_panels<DB: DrawingBackend>(
@@ -248,6 +273,7 @@ pub type Figure<'a> = (Vec<Chart<'a>>, PathBuf);
 pub fn render_all(figures: &[Figure<'_>]) -> Vec<Result<Rendered, ChartError>> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let workers = cores.min(figures.len()).max(1);
+    warm_fonts();
     let next = std::sync::atomic::AtomicUsize::new(0);
     let mut done: Vec<(usize, Result<Rendered, ChartError>)> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..workers)

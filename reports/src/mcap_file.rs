@@ -9,7 +9,7 @@ use crate::columns::Columns;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::io::BufWriter;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// What goes into the file besides the columns.
 #[derive(Clone, Debug, Default)]
@@ -97,85 +97,152 @@ fn period_schema(cols: &Columns) -> serde_json::Value {
     })
 }
 
-/// Writes `cols` as MCAP at `path`: one message per row on `<prefix>/period`.
+/// Writes `cols` as MCAP at `path`: one message per row on `<prefix>/period`, then the
+/// attachments and metadata of `extras` ([`OpenMcap::begin`], then [`OpenMcap::finish`]).
 pub fn write_mcap(
     path: &Path,
     cols: &Columns,
     extras: &McapExtras,
 ) -> Result<McapStats, McapError> {
-    let err = |message: String| McapError {
+    OpenMcap::begin(path, cols, &extras.time_column, &extras.topic_prefix)?.finish(extras)
+}
+
+type Writer = mcap::Writer<BufWriter<std::fs::File>>;
+
+/// An MCAP whose messages are written and whose attachments and metadata are not yet (a run's
+/// verdicts are known only after every controller has run, its messages as soon as its own
+/// run has). It is written as `<path>.tmp`, renamed to `path` by [`OpenMcap::finish`]: one
+/// dropped unfinished leaves no file.
+pub struct OpenMcap {
+    writer: Option<Writer>,
+    tmp: PathBuf,
+    path: PathBuf,
+    stats: McapStats,
+}
+
+impl OpenMcap {
+    /// Starts the MCAP of `cols` at `path` and writes its schema, its channel
+    /// `<topic_prefix>/period` (with each column's unit) and one message per row whose
+    /// `time_column` is a finite time >= 0.
+    pub fn begin(
+        path: &Path,
+        cols: &Columns,
+        time_column: &str,
+        topic_prefix: &str,
+    ) -> Result<OpenMcap, McapError> {
+        let tmp = path.with_extension("mcap.tmp");
+        let err = mcap_err(path);
+        let t = cols
+            .get(time_column)
+            .ok_or_else(|| err(format!("no time column `{time_column}`")))?;
+        let file = std::fs::File::create(&tmp).map_err(|e| err(e.to_string()))?;
+        let mut open = OpenMcap {
+            writer: None,
+            tmp,
+            path: path.to_path_buf(),
+            stats: McapStats {
+                channels: 1,
+                messages: 0,
+                non_finite: 0,
+                dropped_rows: 0,
+            },
+        };
+        // zstd at level 1 on the calling thread: the MCAPs are written beside the figures and
+        // the runs, one core each, and level 1 keeps most of the ratio (a recording: 2.2 MB at
+        // the default level)
+        let w = open.writer.insert(
+            mcap::WriteOptions::new()
+                .compression(Some(mcap::Compression::Zstd))
+                .compression_level(1)
+                .compression_threads(0)
+                .create(BufWriter::new(file))
+                .map_err(|e| err(e.to_string()))?,
+        );
+        let cid = channel(w, cols, topic_prefix).map_err(|e| err(e.to_string()))?;
+        let mut msg = String::with_capacity(64 * cols.names.len());
+        for (row, ts) in t.iter().enumerate() {
+            if !ts.is_finite() || *ts < 0.0 {
+                open.stats.dropped_rows += 1;
+                continue;
+            }
+            open.stats.non_finite += period_message(&mut msg, cols, row);
+            let log_time = (ts * 1e9).round() as u64;
+            let header = mcap::records::MessageHeader {
+                channel_id: cid,
+                sequence: row as u32,
+                log_time,
+                publish_time: log_time,
+            };
+            w.write_to_known_channel(&header, msg.as_bytes())
+                .map_err(|e| err(e.to_string()))?;
+            open.stats.messages += 1;
+        }
+        Ok(open)
+    }
+
+    /// Writes the attachments and metadata of `extras` (its time column and topic prefix are
+    /// [`OpenMcap::begin`]'s), ends the file and puts it in place.
+    pub fn finish(mut self, extras: &McapExtras) -> Result<McapStats, McapError> {
+        let err = mcap_err(&self.path);
+        let Some(mut w) = self.writer.take() else {
+            return Err(err("finished twice".into()));
+        };
+        for (name, media_type, data) in &extras.attachments {
+            w.attach(&mcap::Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: name.clone(),
+                media_type: media_type.clone(),
+                data: Cow::Borrowed(data),
+            })
+            .map_err(|e| err(e.to_string()))?;
+        }
+        for (name, m) in &extras.metadata {
+            w.write_metadata(&mcap::records::Metadata {
+                name: name.clone(),
+                metadata: m.clone(),
+            })
+            .map_err(|e| err(e.to_string()))?;
+        }
+        w.finish().map_err(|e| err(e.to_string()))?;
+        drop(w);
+        std::fs::rename(&self.tmp, &self.path).map_err(|e| err(e.to_string()))?;
+        Ok(self.stats)
+    }
+}
+
+impl Drop for OpenMcap {
+    /// An MCAP not finished (its run's publishing failed) is removed, not left without its
+    /// metadata.
+    fn drop(&mut self) {
+        if let Some(w) = self.writer.take() {
+            drop(w);
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// The MCAP error of `path` with a message.
+fn mcap_err(path: &Path) -> impl Fn(String) -> McapError + '_ {
+    move |message| McapError {
         path: path.display().to_string(),
         message,
-    };
-    let file = std::fs::File::create(path).map_err(|e| err(e.to_string()))?;
-    // zstd at level 1 on the calling thread: the MCAPs are written beside the figures, one
-    // core each, and level 1 keeps most of the ratio (a recording: 2.2 MB at the default level)
-    let mut w = mcap::WriteOptions::new()
-        .compression(Some(mcap::Compression::Zstd))
-        .compression_level(1)
-        .compression_threads(0)
-        .create(BufWriter::new(file))
-        .map_err(|e| err(e.to_string()))?;
-    let t = cols
-        .get(&extras.time_column)
-        .ok_or_else(|| err(format!("no time column `{}`", extras.time_column)))?;
-    let sid = w
-        .add_schema(
-            "tidebench.Period",
-            "jsonschema",
-            period_schema(cols).to_string().as_bytes(),
-        )
-        .map_err(|e| err(e.to_string()))?;
+    }
+}
+
+/// Adds the period schema and the channel `<topic_prefix>/period` (each column's unit as
+/// channel metadata); returns the channel's id.
+fn channel(w: &mut Writer, cols: &Columns, topic_prefix: &str) -> Result<u16, mcap::McapError> {
+    let sid = w.add_schema(
+        "tidebench.Period",
+        "jsonschema",
+        period_schema(cols).to_string().as_bytes(),
+    )?;
     let mut meta = BTreeMap::new();
     for name in &cols.names {
         meta.insert(format!("unit.{name}"), unit_of(name).to_string());
     }
-    let cid = w
-        .add_channel(sid, &period_topic(&extras.topic_prefix), "json", &meta)
-        .map_err(|e| err(e.to_string()))?;
-    let mut stats = McapStats {
-        channels: 1,
-        messages: 0,
-        non_finite: 0,
-        dropped_rows: 0,
-    };
-    let mut msg = String::with_capacity(64 * cols.names.len());
-    for (row, ts) in t.iter().enumerate() {
-        if !ts.is_finite() || *ts < 0.0 {
-            stats.dropped_rows += 1;
-            continue;
-        }
-        stats.non_finite += period_message(&mut msg, cols, row);
-        let log_time = (ts * 1e9).round() as u64;
-        let header = mcap::records::MessageHeader {
-            channel_id: cid,
-            sequence: row as u32,
-            log_time,
-            publish_time: log_time,
-        };
-        w.write_to_known_channel(&header, msg.as_bytes())
-            .map_err(|e| err(e.to_string()))?;
-        stats.messages += 1;
-    }
-    for (name, media_type, data) in &extras.attachments {
-        w.attach(&mcap::Attachment {
-            log_time: 0,
-            create_time: 0,
-            name: name.clone(),
-            media_type: media_type.clone(),
-            data: Cow::Borrowed(data),
-        })
-        .map_err(|e| err(e.to_string()))?;
-    }
-    for (name, m) in &extras.metadata {
-        w.write_metadata(&mcap::records::Metadata {
-            name: name.clone(),
-            metadata: m.clone(),
-        })
-        .map_err(|e| err(e.to_string()))?;
-    }
-    w.finish().map_err(|e| err(e.to_string()))?;
-    Ok(stats)
+    w.add_channel(sid, &period_topic(topic_prefix), "json", &meta)
 }
 
 /// Row `row` of `cols` as one JSON object into `msg`; returns how many of its numbers were not

@@ -113,3 +113,55 @@ fn mcap_recording_reads_back_with_every_channel_and_attachment() {
         );
     }
 }
+
+/// The MCAP whose messages a [`bench_rig::mcaps::Readahead`] writes while the next controller
+/// runs, finished once the verdicts are known, is the MCAP `mcaps::write` writes after the
+/// runs, byte for byte; one begun and never finished (its run's publishing failed) leaves no
+/// file, neither the MCAP nor its temporary.
+#[test]
+fn an_mcap_begun_during_the_runs_is_the_one_written_after_them_and_one_left_unfinished_leaves_no_file(
+) {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+    let mut sc = scenario::load(&repo.join("scenarios/paper-flood.toml")).unwrap();
+    sc.file.controllers.retain(|c| c.name == "i-PI (rule)");
+    sc.file.comparisons.clear();
+    let out = std::env::temp_dir().join(format!("tidebench-mcap-ahead-{}", std::process::id()));
+    let summary = run_scenario(&sc, &out, None).unwrap();
+    let run = &summary.controllers[0].run;
+    let mcap = out.join(&run.recording).with_extension("mcap");
+    let begun = || {
+        let mut ahead = bench_rig::mcaps::Readahead::with_mcaps();
+        ahead.start(&out, &run.recording, &run.name);
+        let (cols, open): (Vec<_>, Vec<_>) =
+            ahead.finish(&summary, &out).unwrap().into_iter().unzip();
+        (cols, open)
+    };
+    let (cols, open) = begun();
+    bench_rig::mcaps::write_open(&sc, &summary, &out, &cols, open).unwrap();
+    let ahead_bytes = std::fs::read(&mcap).unwrap();
+    std::fs::remove_file(&mcap).unwrap();
+    let recordings = bench_rig::mcaps::read_recordings(&summary, &out).unwrap();
+    bench_rig::mcaps::write(&sc, &summary, &out, &recordings).unwrap();
+    let after_bytes = std::fs::read(&mcap).unwrap();
+    // the instrument: a whole MCAP with every period's message
+    let stats = mcap::Summary::read(&after_bytes)
+        .unwrap()
+        .unwrap()
+        .stats
+        .unwrap();
+    assert_eq!(stats.message_count, 14_400);
+    assert!(ahead_bytes == after_bytes, "the two MCAPs differ");
+    std::fs::remove_file(&mcap).unwrap();
+    let (cols, open) = begun();
+    for pending in open.into_iter().flatten() {
+        drop(pending.wait().unwrap());
+    }
+    drop(cols);
+    let left: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".mcap"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -84,7 +84,7 @@ pub fn run(a: &CheckArgs) -> Result<Status, CliError> {
             None => out::claim(None, &sc.file.scenario.name)?,
         };
         let dir = held.path();
-        let mut ahead = bench_rig::mcaps::Readahead::default();
+        let mut ahead = bench_rig::mcaps::Readahead::with_mcaps();
         let s = summary::run_scenario_with(
             sc,
             dir,

@@ -58,7 +58,7 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
     let out = out::claim(a.out.clone(), &sc.file.scenario.name)?;
     let dir = out.path();
     let fidelity = a.fidelity.map(FidelityArg::spec);
-    let mut ahead = bench_rig::mcaps::Readahead::default();
+    let mut ahead = bench_rig::mcaps::Readahead::with_mcaps();
     let s = match hil.transport {
         TransportArg::InProcess => summary::run_scenario_with(
             &sc,
