@@ -2,18 +2,11 @@
 //! channel and attachment present, and by the Python `mcap` package (a reader nobody here wrote)
 //! when it is installed (`.ci/run` installs it; under `TIDEBENCH_REQUIRE=1` its absence fails).
 
-use bench_rig::scenario;
-use bench_rig::summary::run_scenario;
-use std::path::Path;
+use crate::common::repo;
 
 #[test]
 fn mcap_recording_reads_back_with_every_channel_and_attachment() {
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
-    let mut sc = scenario::load(&repo.join("scenarios/paper-flood.toml")).unwrap();
-    sc.file.controllers.retain(|c| c.name == "i-PI (rule)");
-    sc.file.comparisons.clear();
-    let out = std::env::temp_dir().join(format!("tidebench-mcap-{}", std::process::id()));
-    let summary = run_scenario(&sc, &out, None).unwrap();
+    let (sc, summary, out) = crate::common::run_rule_ipi_alone("paper-flood.toml", "mcap");
     let recordings = bench_rig::mcaps::read_recordings(&summary, &out).unwrap();
     let written = bench_rig::mcaps::write(&sc, &summary, &out, &recordings).unwrap();
     let (_, stats) = &written[0];
@@ -90,7 +83,7 @@ fn mcap_recording_reads_back_with_every_channel_and_attachment() {
             "`import mcap.reader` fails",
         );
     } else {
-        let script = repo.join("examples/python/read_mcap.py");
+        let script = repo().join("examples/python/read_mcap.py");
         let o = std::process::Command::new("python3")
             .arg(&script)
             .arg(csv.with_extension("mcap"))
@@ -121,12 +114,7 @@ fn mcap_recording_reads_back_with_every_channel_and_attachment() {
 #[test]
 fn an_mcap_begun_during_the_runs_is_the_one_written_after_them_and_one_left_unfinished_leaves_no_file(
 ) {
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
-    let mut sc = scenario::load(&repo.join("scenarios/paper-flood.toml")).unwrap();
-    sc.file.controllers.retain(|c| c.name == "i-PI (rule)");
-    sc.file.comparisons.clear();
-    let out = std::env::temp_dir().join(format!("tidebench-mcap-ahead-{}", std::process::id()));
-    let summary = run_scenario(&sc, &out, None).unwrap();
+    let (sc, summary, out) = crate::common::run_rule_ipi_alone("paper-flood.toml", "mcap-ahead");
     let run = &summary.controllers[0].run;
     let mcap = out.join(&run.recording).with_extension("mcap");
     let begun = || {

@@ -3,11 +3,8 @@
 //! too), every value the CSV's (floats bit for bit), and the units and end record as metadata.
 
 use arrow_array::{Array, Float64Array, Int64Array, RecordBatch, StringArray, UInt64Array};
-use bench_rig::scenario;
-use bench_rig::summary::run_scenario;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use reports::columns::Columns;
-use std::path::Path;
 
 /// Column `i` of `b` as the f64s (or text) a [`Columns`] holds, whatever its Parquet type,
 /// appended to `nums` (or `text`).
@@ -36,12 +33,7 @@ fn cells(batches: &[RecordBatch], i: usize) -> (Vec<f64>, Vec<String>) {
 
 #[test]
 fn parquet_recording_reads_back_as_the_csv_typed_with_units_and_end_record() {
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
-    let mut sc = scenario::load(&repo.join("scenarios/faults-actuator.toml")).unwrap();
-    sc.file.controllers.retain(|c| c.name == "i-PI (rule)");
-    sc.file.comparisons.clear();
-    let out = std::env::temp_dir().join(format!("tidebench-parquet-{}", std::process::id()));
-    let summary = run_scenario(&sc, &out, None).unwrap();
+    let (_, summary, out) = crate::common::run_rule_ipi_alone("faults-actuator.toml", "parquet");
     let recordings = bench_rig::mcaps::read_recordings(&summary, &out).unwrap();
     let written = bench_rig::parquets::write(&summary, &out, &recordings).unwrap();
     let csv = out.join(&summary.controllers[0].run.recording);

@@ -11,6 +11,18 @@ fn python_has(module: &str) -> bool {
         .is_ok_and(|s| s.success())
 }
 
+/// Whether polars is missing (then [`testkit::require`] has said so, or failed the test in CI).
+fn without_polars() -> bool {
+    if python_has("polars") {
+        return false;
+    }
+    testkit::require(
+        "python3 with polars (pip install polars==2.2.0)",
+        "`import polars` fails",
+    );
+    true
+}
+
 #[test]
 fn pandas_and_polars_read_a_recording_on_their_default_options_as_numbers() {
     if !python_has("pandas") || !python_has("polars") {
@@ -61,11 +73,8 @@ fn pandas_and_polars_read_a_recording_on_their_default_options_as_numbers() {
 /// printed in their shortest round-trip form), typed, with the units and end record as metadata.
 #[test]
 fn polars_reads_the_parquet_recording_as_the_csv_column_for_column_and_bit_for_bit() {
-    if !python_has("polars") {
-        return testkit::require(
-            "python3 with polars (pip install polars==2.2.0)",
-            "`import polars` fails",
-        );
+    if without_polars() {
+        return;
     }
     let dir = tmp("recording-parquet");
     let out = dir.join("run");
@@ -126,11 +135,8 @@ fn polars_reads_the_parquet_recording_as_the_csv_column_for_column_and_bit_for_b
 /// recording that polars reads as that CSV; `check` without the flag writes none.
 #[test]
 fn check_parquet_writes_each_scenarios_recordings_as_parquet_and_check_alone_writes_none() {
-    if !python_has("polars") {
-        return testkit::require(
-            "python3 with polars (pip install polars==2.2.0)",
-            "`import polars` fails",
-        );
+    if without_polars() {
+        return;
     }
     let dir = tmp("check-parquet");
     let scenario = repo().join("scenarios/paper-flood.toml");
