@@ -5,6 +5,7 @@
 //!   the command and its direction reversals; no allocation per sample.
 //! - [`table`]: the fixed-width comparison table `tidebench run` prints.
 //! - [`columns`]: a recording CSV read back as named columns.
+//! - [`lines`]: the lines of the records a `csv` reader reads, for errors naming a record's line.
 //! - [`chart`]: line and scatter charts as SVG and PNG (plotters), with min/max decimation.
 //! - [`page`]: the one-page HTML report of a run, its figures and the inlet's ps.
 //! - [`html`]: what the HTML pages share (maud templates): the document, an inlined figure.
@@ -18,6 +19,7 @@
 pub mod chart;
 pub mod columns;
 pub mod html;
+pub mod lines;
 pub mod mcap_file;
 pub mod metrics;
 pub mod page;
