@@ -8,9 +8,13 @@
 //! [`Ending::Truncated`] (neither: a killed process or a failed disk), with the last row that
 //! made it and whether a partial line follows it.
 //!
-//! Hand-written rather than read through the `csv` crate: it checks the file's bytes, line by
-//! line, against the digest the recorder took of those bytes, and a recording's cells are plain
-//! numbers and identifiers that are never quoted.
+//! Hand-written rather than read through the `csv` crate, on purpose: the row count and the
+//! FNV-1a digest it checks are the recorder's, of the bytes of each `\n`-ended line it wrote
+//! (one row per line, never a quoted cell), so the check walks those raw lines, the partial one
+//! after the last `\n` and the marker line included. A CSV parser gives unquoted cells, not
+//! the bytes; it would join lines at a stray `"`, end one at a lone `\r`, or skip the marker as
+//! a comment, and so count other rows than the recorder wrote and hide the damage this check is
+//! there to find. A quoted comma therefore counts as a cell boundary here.
 
 use super::end::End;
 use super::{END_MARKER, FNV_OFFSET, FNV_PRIME};
