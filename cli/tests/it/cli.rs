@@ -65,7 +65,10 @@ fn run_without_arguments_uses_the_embedded_paper_sinusoid_and_writes_summary_and
         .map(|c| c["wall_time_s"].as_f64().unwrap())
         .sum();
     assert!((loops_s - summed).abs() <= 0.0005, "{line} vs {summed}");
-    assert!((ratio - total_s / loops_s).abs() <= 0.01 + 0.0005 * ratio, "{line}");
+    assert!(
+        (ratio - total_s / loops_s).abs() <= 0.01 + 0.0005 * ratio,
+        "{line}"
+    );
     assert!(total_s > loops_s, "the whole includes its loops: {line}");
 }
 
