@@ -137,7 +137,7 @@ pub fn write(
     write_open(sc, summary, out_dir, recordings, open)
 }
 
-/// [`write`], with the MCAPs whose messages a [`Readahead`] has begun (`open`, one per
+/// [`write()`], with the MCAPs whose messages a [`Readahead`] has begun (`open`, one per
 /// recording, `None` where it has not) finished instead of written again.
 pub fn write_open(
     sc: &Scenario,
