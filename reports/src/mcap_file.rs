@@ -205,7 +205,10 @@ impl OpenMcap {
             .map_err(|e| err(e.to_string()))?;
         }
         w.finish().map_err(|e| err(e.to_string()))?;
-        drop(w);
+        // the buffer's last bytes flushed here, their error reported (a drop would lose it)
+        w.into_inner()
+            .into_inner()
+            .map_err(|e| err(e.error().to_string()))?;
         std::fs::rename(&self.tmp, &self.path).map_err(|e| err(e.to_string()))?;
         Ok(self.stats)
     }
