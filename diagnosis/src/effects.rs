@@ -65,6 +65,10 @@ pub struct Effect {
     /// Short id of the place, for the family's own bookkeeping (e.g. `sea_probe`; empty when
     /// the family has one place per kind).
     pub site: &'static str,
+    /// Index of the component it acts on, for a family whose places are its model's
+    /// components (the component-model family: a volume, an orifice, a sensor); 0 otherwise.
+    #[serde(skip)]
+    pub at: usize,
     /// Its parameters (value = null value).
     pub params: Vec<Param>,
     /// Extra starting points for the effect's parameters (multi-start for thresholds and
@@ -92,6 +96,7 @@ impl Effect {
             place: place.to_string(),
             port_class,
             site: "",
+            at: 0,
             params,
             starts: Vec::new(),
             extends: None,
@@ -100,6 +105,11 @@ impl Effect {
     /// The same effect, continuing base parameter `i` past its bound ([`Effect::extends`]).
     pub fn extending(mut self, i: usize) -> Self {
         self.extends = Some(i);
+        self
+    }
+    /// The same effect on component `i` of the family's model ([`Effect::at`]).
+    pub fn on(mut self, i: usize) -> Self {
+        self.at = i;
         self
     }
     /// The same effect at the site `site` (the family's id of the place).
@@ -275,6 +285,22 @@ pub fn hysteretic_offset(y: &mut [f64], offset: f64, set: f64, reset: f64, width
     for v in y.iter_mut() {
         s = s.max(sig(*v - set)).min(sig(*v - reset));
         *v += offset * s;
+    }
+}
+
+/// Dead band of half-width `d` around zero on an input (a pump that does not turn until its
+/// voltage exceeds `d`): `u_m = 0` for `|u| <= d`, else `u - d sign(u)`. Null `d = 0`. Unit: that
+/// of `u`. Valid for an input whose rest is zero.
+pub fn dead_band(u: &mut [f64], d: f64) {
+    if d <= 0.0 {
+        return;
+    }
+    for v in u.iter_mut() {
+        *v = if v.abs() <= d {
+            0.0
+        } else {
+            *v - d * v.signum()
+        };
     }
 }
 

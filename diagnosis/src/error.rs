@@ -63,6 +63,18 @@ pub enum SimError {
         /// Sample index.
         sample: usize,
     },
+    /// A parameter value the model's component refuses (outside the range its model file
+    /// holds it to), or a state the model cannot start from.
+    #[error("the model refuses {0}")]
+    Refused(String),
+    /// The simulated state left its domain (a level above its volume's bound).
+    #[error("{quantity} left its range at sample {sample}")]
+    OutOfRange {
+        /// Which quantity.
+        quantity: &'static str,
+        /// Sample index.
+        sample: usize,
+    },
     /// A parameter vector had the wrong length (a bug in the caller).
     #[error("parameter vector has {got} entries, the structure needs {want}")]
     Arity {

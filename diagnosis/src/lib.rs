@@ -9,7 +9,8 @@
 //! [`screen`] (the ladder's quick screen of candidates), [`par`] (the parallel map),
 //! [`localise`] (regimes, bands, whiteness), [`normal`] (the normal quantiles of the rules),
 //! [`recording`] (CSV, mapping, units, gaps),
-//! [`tanks`], [`emps`] (families), [`report`] (report, summary, files), [`residual_plot`]
+//! [`network`] (any plant-emulator model without a drive, diagnosed as its components),
+//! [`flume`], [`emps`] (families), [`report`] (report, summary, files), [`residual_plot`]
 //! (the residual figures, flagged windows shaded), [`report_page`] (report.html).
 
 pub mod effects;
@@ -21,6 +22,7 @@ pub mod improved;
 pub mod lm;
 pub mod localise;
 pub mod model;
+pub mod network;
 pub mod noise;
 pub mod normal;
 pub mod par;
@@ -31,7 +33,6 @@ pub mod report;
 pub mod report_page;
 pub mod residual_plot;
 pub mod screen;
-pub mod tanks;
 pub mod untouched;
 pub mod verdict;
 
@@ -207,7 +208,7 @@ fn experiments_counted(
             } else {
                 "validation".into()
             },
-            u: col("u").unwrap_or_default(),
+            u: col(ports[0].0).unwrap_or_default(),
             t_s,
             y,
             train: trainv,
@@ -233,23 +234,14 @@ pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
         .get("model")
         .and_then(|m| m.get("family"))
         .and_then(|f| f.as_str())
-        .unwrap_or(if flume_file { "padova-flume" } else { "" });
+        .unwrap_or(if flume_file {
+            "padova-flume"
+        } else {
+            network::FAMILY
+        });
     let t0 = std::time::Instant::now();
     let rows;
     let rig: Box<dyn Rig> = match family {
-        "cascaded-tanks" => {
-            const V: &[(&str, f64)] = &[("V", 1.0), ("mV", 1e-3)];
-            let (exps, r) = experiments_counted(request, &[("u", V), ("y", V)], 2)?;
-            rows = r;
-            let k = [
-                num(&v, "k1_sqrt_v_per_s", &mpath)?,
-                num(&v, "k2_sqrt_v_per_s", &mpath)?,
-                num(&v, "k3_sqrt_v_per_s", &mpath)?,
-                num(&v, "k4_per_s", &mpath)?,
-            ];
-            let substeps = num(&v, "substeps", &mpath)?.clamp(1.0, 1000.0) as usize;
-            Box::new(tanks::Tanks::new(tanks::TanksNominal { k, substeps }, exps))
-        }
         "emps-force" => {
             const V: &[(&str, f64)] = &[("V", 1.0)];
             const M: &[(&str, f64)] = &[("m", 1.0), ("mm", 1e-3), ("um", 1e-6)];
@@ -289,17 +281,23 @@ pub fn diagnose(request: &Request) -> Result<Report, DiagnoseError> {
             }
             Box::new(flume::Flume::new(&plant, &text, &mpath, exps, present, 2)?)
         }
+        network::FAMILY => {
+            let plant = network::load(&text, &mpath)?;
+            let (exps, mapped, r) = network::experiments(request, &plant)?;
+            rows = r;
+            Box::new(network::Network::new(&plant, exps, &mapped, &mpath)?)
+        }
         other => {
             return Err(DiagnoseError::Model {
                 path: mpath,
                 detail: format!(
-                    "[model] family = `{other}`: known families are cascaded-tanks, emps-force, and padova-flume (a plant-emulator model file)"
+                    "[model] family = `{other}`: known families are emps-force and padova-flume; any other plant-emulator model file (no `family`) is diagnosed as its components"
                 ),
             })
         }
     };
     // read and checked now, on a rig of its own; scored once, after the ladder
-    let test = untouched::prepare(request, family, &v, &mpath)?;
+    let test = untouched::prepare(request, family, &v, &text, &mpath)?;
     let mut report = report::build(
         rig.as_ref(),
         &mpath,

@@ -9,10 +9,10 @@
 //! read before the fit, onto a rig of its own that the fit never sees, only so that a bad
 //! mapping fails at once instead of after the ladder.
 //!
-//! Families: cascaded tanks (the test record starts with its lower level at its first reading
-//! and its upper level at the estimation record's fitted initial value, the benchmark's
-//! convention that both records start from the same unknown state, as `tanks::Tanks::new`
-//! documents) and EMPS (the test record gets the estimation record's IDIM preprocessing; the
+//! Families: component models (the test record starts with each measured volume at its first
+//! reading and the unmeasured ones at the estimation record's fitted initial levels, the Cascaded
+//! Tanks benchmark's convention that both records start from the same unknown state, as
+//! [`crate::network`] documents) and EMPS (the test record gets the estimation record's IDIM preprocessing; the
 //! residual is the force residual). The flume family takes no test experiment yet: an error
 //! says so rather than scoring it some other way.
 
@@ -23,7 +23,7 @@ use serde::Serialize;
 use crate::engine::FittedModel;
 use crate::error::DiagnoseError;
 use crate::model::{Experiment, Rig};
-use crate::{emps, tanks, Request};
+use crate::{emps, network, Request};
 
 /// What "untouched" means, written into every test section.
 const UNTOUCHED: &str = "untouched: never seen while fitting or selecting; scored after the ladder had chosen every rung on the estimation record, by one simulation of the final model and one of the recalibrated baseline";
@@ -87,6 +87,7 @@ pub fn prepare(
     request: &Request,
     family: &str,
     model: &toml::Value,
+    model_text: &str,
     model_path: &str,
 ) -> Result<Option<Prepared>, DiagnoseError> {
     let Some(columns) = &request.test_columns else {
@@ -103,7 +104,14 @@ pub fn prepare(
         .as_ref()
         .unwrap_or(&request.recording);
     refuse_seen(request, recording, columns)?;
-    let (rig, experiment) = test_rig(request, family, model, model_path, recording, columns)?;
+    let (rig, experiment) = test_rig(
+        request,
+        family,
+        (model, model_text),
+        model_path,
+        recording,
+        columns,
+    )?;
     Ok(Some(Prepared {
         rig,
         experiment,
@@ -156,7 +164,7 @@ fn refuse_seen(request: &Request, recording: &Path, columns: &str) -> Result<(),
 fn test_rig(
     request: &Request,
     family: &str,
-    model: &toml::Value,
+    (model, model_text): (&toml::Value, &str),
     model_path: &str,
     recording: &Path,
     columns: &str,
@@ -175,13 +183,10 @@ fn test_rig(
         Ok(e)
     };
     match family {
-        "cascaded-tanks" => {
-            // the estimation experiment first: the test one takes its fitted upper level
-            let est = crate::experiments(request, tanks::PORTS, tanks::PORTS.len())?.remove(0);
-            let mut test = read(&test_request, tanks::PORTS)?;
-            test.name = "test".into();
-            let nominal = tanks::TanksNominal::from_model(model, model_path)?;
-            Ok((Box::new(tanks::Tanks::new(nominal, vec![est, test])), 1))
+        network::FAMILY => {
+            // the estimation experiment first: the test one takes its fitted unmeasured levels
+            let plant = network::load(model_text, model_path)?;
+            Ok((Box::new(network::with_test(request, &test_request, &plant, model_path)?), 1))
         }
         "emps-force" => {
             let test = read(&test_request, emps::PORTS)?;
@@ -190,7 +195,7 @@ fn test_rig(
         other => Err(DiagnoseError::Model {
             path: model_path.into(),
             detail: format!(
-                "family `{other}`: an untouched test experiment is implemented for cascaded-tanks and emps-force only"
+                "family `{other}`: an untouched test experiment is implemented for component models and emps-force only"
             ),
         }),
     }

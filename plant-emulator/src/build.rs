@@ -17,9 +17,9 @@ use crate::sensors::{Sensor, SensorKind};
 /// Default laminar/turbulent transition head of an orifice, m.
 pub(crate) const DEFAULT_LAMINAR_HEAD_M: f64 = 1e-5;
 
-struct Ctx<'a> {
-    text: &'a str,
-    origin: &'a str,
+pub(crate) struct Ctx<'a> {
+    pub(crate) text: &'a str,
+    pub(crate) origin: &'a str,
 }
 
 /// Range rules of numeric fields.
@@ -43,10 +43,16 @@ impl Rule {
 }
 
 impl Ctx<'_> {
-    fn at<T>(&self, s: &Spanned<T>) -> Option<(usize, usize)> {
+    pub(crate) fn at<T>(&self, s: &Spanned<T>) -> Option<(usize, usize)> {
         Some(line_col(self.text, s.span().start))
     }
-    fn num(&self, field: &str, v: &Num, rule: Rule, what: &str) -> Result<f64, ModelError> {
+    pub(crate) fn num(
+        &self,
+        field: &str,
+        v: &Num,
+        rule: Rule,
+        what: &str,
+    ) -> Result<f64, ModelError> {
         let x = *v.get_ref();
         if rule.ok(x) {
             Ok(x)
@@ -61,7 +67,7 @@ impl Ctx<'_> {
             ))
         }
     }
-    fn opt(
+    pub(crate) fn opt(
         &self,
         field: &str,
         v: &Option<Num>,
@@ -71,10 +77,16 @@ impl Ctx<'_> {
     ) -> Result<f64, ModelError> {
         v.as_ref().map_or(Ok(d), |v| self.num(field, v, rule, what))
     }
-    fn int(&self, field: &str, v: &Spanned<i64>, min: i64, what: &str) -> Result<i64, ModelError> {
+    pub(crate) fn int(
+        &self,
+        field: &str,
+        v: &Spanned<i64>,
+        min: i64,
+        what: &str,
+    ) -> Result<i64, ModelError> {
         self.int_in(field, v, min, i64::MAX, what)
     }
-    fn int_in(
+    pub(crate) fn int_in(
         &self,
         field: &str,
         v: &Spanned<i64>,
@@ -96,7 +108,7 @@ impl Ctx<'_> {
             ))
         }
     }
-    fn undefined(&self, field: &str, n: &Name, what: &str) -> ModelError {
+    pub(crate) fn undefined(&self, field: &str, n: &Name, what: &str) -> ModelError {
         ModelError::new(
             K::UndefinedName,
             self.origin,
@@ -110,9 +122,10 @@ impl Ctx<'_> {
 
 /// What a name refers to.
 #[derive(Clone, Copy, PartialEq)]
-enum Ref {
+pub(crate) enum Ref {
     Volume(usize),
     Reservoir(usize),
+    Drain(usize),
     Other,
     Weir,
 }
@@ -140,6 +153,19 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
     }
     for (i, r) in raw.reservoir.iter().enumerate() {
         add(&r.name, Ref::Reservoir(i))?;
+    }
+    for (i, d) in raw.drain.iter().enumerate() {
+        add(&d.name, Ref::Drain(i))?;
+    }
+    for n in raw
+        .gate
+        .iter()
+        .map(|g| &g.name)
+        .chain(raw.inflow.iter().map(|f| &f.name))
+        .chain(raw.leak.iter().map(|l| &l.name))
+        .chain(raw.level_sensor.iter().map(|l| &l.name))
+    {
+        add(n, Ref::Other)?;
     }
     for o in &raw.orifice {
         add(&o.name, Ref::Other)?;
@@ -173,10 +199,16 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
         Some(Ref::Volume(i)) => Ok(*i),
         _ => Err(cx.undefined(field, n, "the name of a [[volume]]")),
     };
+    let nr = raw.reservoir.len();
     let node_ix = |field: &str, n: &Name| match names.get(n.get_ref()) {
         Some(Ref::Volume(i)) => Ok(*i),
         Some(Ref::Reservoir(i)) => Ok(nv + i),
-        _ => Err(cx.undefined(field, n, "the name of a [[volume]] or [[reservoir]]")),
+        Some(Ref::Drain(i)) => Ok(nv + nr + i),
+        _ => Err(cx.undefined(
+            field,
+            n,
+            "the name of a [[volume]], [[reservoir]] or [[drain]]",
+        )),
     };
 
     let solver = match &raw.solver {
@@ -217,14 +249,19 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
             Rule::Positive,
             "a positive level in m",
         )?;
+        let (area_m2, table) = crate::build_rig::plan_area(&cx, v)?;
         volumes.push(VolumeP {
             name: v.name.get_ref().clone(),
-            area_m2: cx.num(
-                "area_m2",
-                &v.area_m2,
-                Rule::Positive,
-                "a positive area in m^2",
+            floor_m: cx.opt(
+                "floor_m",
+                &v.floor_m,
+                0.0,
+                Rule::NonNegative,
+                "a floor elevation >= 0 in m above the datum",
             )?,
+            area_m2,
+            table,
+            overflow: crate::build_rig::rim(&cx, v, max_level_m, &node_ix)?,
             max_level_m,
             initial_level_m: cx.opt(
                 "initial_level_m",
@@ -261,34 +298,13 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
     }
 
     // The drive must exist before weirs refer to it.
-    let drive = match &raw.drive {
-        Some(d) => build_drive(&cx, d)?,
-        None => {
-            if let Some(w) = raw.weir.first() {
-                return Err(ModelError::new(
-                    K::MissingComponent,
-                    origin,
-                    cx.at(&w.drive),
-                    "drive",
-                    "a [drive] table for the weir's crest",
-                    format!("weir `{}` with no [drive]", w.name.get_ref()),
-                ));
-            }
-            return Err(ModelError::new(
-                K::MissingComponent,
-                origin,
-                None,
-                "drive",
-                "a [drive] table (the actuator)",
-                "none",
-            ));
-        }
-    };
+    let drive = crate::build_rig::drive(&cx, raw)?;
+    let input = crate::build_rig::input(&cx, raw, drive.as_ref())?;
 
     let mut elements = Vec::new();
     for o in &raw.orifice {
         let src = volume_ix("from", &o.from)?;
-        let dst = volume_ix("to", &o.to)?;
+        let dst = node_ix("to", &o.to)?;
         if src == dst {
             return Err(ModelError::new(
                 K::InvalidValue,
@@ -317,13 +333,14 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
                     Rule::Positive,
                     "a positive head in m",
                 )?,
+                terms: crate::build_rig::orifice_terms(&cx, o)?,
             },
         });
     }
     for w in &raw.weir {
         let src = volume_ix("volume", &w.volume)?;
         let dst = node_ix("to", &w.to)?;
-        if w.drive.get_ref() != &drive.spec.name {
+        if drive.as_ref().map(|d| &d.spec.name) != Some(w.drive.get_ref()) {
             return Err(cx.undefined("drive", &w.drive, "the name of the [drive]"));
         }
         elements.push(Element {
@@ -352,23 +369,14 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
             },
         });
     }
-    for p in &raw.pump {
-        let src = node_ix("from", &p.from)?;
-        let dst = node_ix("to", &p.to)?;
-        elements.push(Element {
-            name: p.name.get_ref().clone(),
-            src,
-            dst,
-            kind: ElementKind::Pump {
-                flow_m3_s: cx.num(
-                    "flow_m3_s",
-                    &p.flow_m3_s,
-                    Rule::NonNegative,
-                    "a flow >= 0 in m^3/s",
-                )?,
-            },
-        });
-    }
+    crate::build_rig::rig_elements(
+        &cx,
+        raw,
+        input.as_ref(),
+        &volume_ix,
+        &node_ix,
+        &mut elements,
+    )?;
 
     let max_delay_s = crate::bounds::max_delay_s(solver.max_substep_s);
     let delay = |v: &Option<Num>| -> Result<f64, ModelError> {
@@ -452,6 +460,25 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
         });
     }
 
+    for l in &raw.level_sensor {
+        sensors.push(crate::build_rig::level_sensor(
+            &cx,
+            l,
+            volume_ix("volume", &l.volume)?,
+            delay(&l.delay_s)?,
+        )?);
+    }
+    if sensors.is_empty() {
+        return Err(ModelError::new(
+            K::MissingComponent,
+            origin,
+            None,
+            "level_sensor",
+            "at least one sensor ([[probe]], [[level_sensor]] or [[potentiometer]]): a rig with no measured output cannot be run or diagnosed",
+            "none",
+        ));
+    }
+
     let fidelity = match raw
         .model
         .fidelity
@@ -477,7 +504,8 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
         Some(sea) => sea_spec(&cx, sea)?.map(|spec| (spec, cx.at(&sea.model))),
     };
 
-    check_substeps(&cx, raw, &solver, drive.spec.tick_s)?;
+    let tick_s = drive.as_ref().map_or(solver.max_dt_s, |d| d.spec.tick_s);
+    check_substeps(&cx, raw, &solver, tick_s)?;
     let net = Network {
         volumes,
         reservoirs,
@@ -490,6 +518,7 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
             unit: match s.kind {
                 SensorKind::Probe { .. } => "cm",
                 SensorKind::Potentiometer { .. } => "mm",
+                SensorKind::Level { unit, .. } => unit,
             },
         })
         .collect();
@@ -501,14 +530,16 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
             unit: "cm",
         })
         .collect();
-    truth_reduced.push(ChannelInfo {
-        name: "crest.travel".into(),
-        unit: "mm",
-    });
-    truth_reduced.push(ChannelInfo {
-        name: "rotor.position".into(),
-        unit: "steps",
-    });
+    if drive.is_some() {
+        truth_reduced.push(ChannelInfo {
+            name: "crest.travel".into(),
+            unit: "mm",
+        });
+        truth_reduced.push(ChannelInfo {
+            name: "rotor.position".into(),
+            unit: "steps",
+        });
+    }
     truth_reduced.extend(net.elements.iter().map(|e| ChannelInfo {
         name: format!("{}.flow", e.name),
         unit: "L/s",
@@ -528,6 +559,7 @@ pub(crate) fn build(raw: &RawModel, text: &str, origin: &str) -> Result<Plant, M
         fidelity,
         net,
         drive,
+        input,
         sensors,
         sensor_info,
         truth_reduced,
@@ -689,7 +721,10 @@ fn sea_spec(cx: &Ctx<'_>, sea: &RawSea) -> Result<Option<SeaSpec>, ModelError> {
     }))
 }
 
-fn build_drive(cx: &Ctx<'_>, d: &Spanned<crate::model::RawDrive>) -> Result<Drive, ModelError> {
+pub(crate) fn build_drive(
+    cx: &Ctx<'_>,
+    d: &Spanned<crate::model::RawDrive>,
+) -> Result<Drive, ModelError> {
     let r = d.get_ref();
     let (pg, st, dr, wg, ls, es, ld) = (
         &r.pulse_generator,

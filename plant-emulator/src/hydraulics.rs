@@ -7,6 +7,10 @@
 //! of volumes and elements. The reservoir (the return tank) is an explicit node, so the water the
 //! pump draws and the weir spills is accounted for and the total volume is conserved.
 
+use crate::components::{
+    gate_flow_m3_s, leak_flow_m3_s, AreaTable, FlowCurve, GateKind, OrificeTerms, RimOverflow,
+};
+
 /// Standard gravity, m/s^2.
 pub const G_M_S2: f64 = 9.80665;
 
@@ -60,13 +64,42 @@ pub fn weir_crest_for_flow_m(
     level_m - (flow_m3_s / k).powf(2.0 / 3.0)
 }
 
-/// A prismatic control volume (level in m above a common datum, which is the volume's floor).
+/// A control volume (level in m above its floor, the floor `floor_m` above the common datum of
+/// drains and reservoirs): prismatic (`area_m2`) or with a plan area that varies with level
+/// (`table`, src/components.rs).
 #[derive(Clone, Debug)]
 pub(crate) struct VolumeP {
     pub name: String,
+    /// Elevation of the floor above the datum, m (0: the flume's volumes, on one floor).
+    pub floor_m: f64,
+    /// Plan area (m^2); with a table, the area at level 0.
     pub area_m2: f64,
     pub max_level_m: f64,
     pub initial_level_m: f64,
+    /// Plan area against level, when it varies.
+    pub table: Option<AreaTable>,
+    /// Overflow over the rim, when the model has one.
+    pub overflow: Option<RimOverflow>,
+}
+
+impl VolumeP {
+    /// Stored volume at level `h_m` (m^3): `A h` prismatic, the table's integral otherwise.
+    #[inline]
+    pub fn storage_m3(&self, h_m: f64) -> f64 {
+        match &self.table {
+            None => self.area_m2 * h_m,
+            Some(t) => t.volume_m3(h_m),
+        }
+    }
+    /// The level after `dv_m3` of net inflow from level `h_m`: `h + dv / A` prismatic (the
+    /// mass balance of eqs 2-3), `V^-1(V(h) + dv)` with a table (exact for its areas).
+    #[inline]
+    pub fn advance(&self, h_m: f64, dv_m3: f64) -> f64 {
+        match &self.table {
+            None => h_m + dv_m3 / self.area_m2,
+            Some(t) => t.level_m(t.volume_m3(h_m) + dv_m3),
+        }
+    }
 }
 
 /// A boundary tank with a stored volume but no level dynamics of interest.
@@ -76,21 +109,45 @@ pub(crate) struct ReservoirP {
     pub volume_m3: f64,
 }
 
-/// What an element is. Node indices: `0..n_volumes` are volumes, the rest reservoirs.
+/// What an element is. Node indices: `0..n_volumes` are volumes, then reservoirs, then drains.
 #[derive(Clone, Debug)]
 pub(crate) enum ElementKind {
     Orifice {
         area_m2: f64,
         laminar_head_m: f64,
+        terms: OrificeTerms,
     },
+    /// The flume's weir, its crest moved by the drive.
     Weir {
         width_m: f64,
         discharge_coefficient: f64,
         crest_at_zero_m: f64,
     },
-    Pump {
-        flow_m3_s: f64,
+    /// A gate of fixed height (src/components.rs).
+    Gate {
+        kind: GateKind,
+        width_m: f64,
+        discharge_coefficient: f64,
+        height_m: f64,
     },
+    /// A constant-flow pump.
+    Pump { flow_m3_s: f64 },
+    /// A pump whose flow follows the rig's input voltage.
+    VoltPump { curve: FlowCurve },
+    /// The rig's input is this element's flow (m^3/s).
+    Inflow,
+    /// A linear leak.
+    Leak { conductance_m2_s: f64 },
+}
+
+impl ElementKind {
+    /// Whether the element is a pump (the pump-trip fault scales it).
+    pub fn is_pump(&self) -> bool {
+        matches!(
+            self,
+            ElementKind::Pump { .. } | ElementKind::VoltPump { .. }
+        )
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -117,6 +174,9 @@ pub(crate) struct Scratch {
     /// Factor on every pump's rated flow (1 nominal, 0 tripped), set through
     /// `PlantState::set_pump_flow_factor`.
     pub pump_flow_factor: f64,
+    /// The rig's input held over the step, in its own unit (V for a voltage, m^3/s for a
+    /// flow; 0 for a rig whose input is the drive or that has none).
+    pub input: f64,
 }
 
 impl Scratch {
@@ -128,51 +188,106 @@ impl Scratch {
             stage_level_m: vec![0.0; net.volumes.len()],
             net_m3_s: vec![0.0; nn],
             pump_flow_factor: 1.0,
+            input: 0.0,
         }
     }
 }
 
-/// Level of node `n` (reservoirs have none: 0).
+/// Level of node `n` (reservoirs and drains have none: 0).
 #[inline]
 fn level_of(levels_m: &[f64], n: usize) -> f64 {
     levels_m.get(n).map_or(0.0, |h| h.max(0.0))
 }
 
 impl Network {
-    /// Flow of every element (m^3/s, positive src -> dst) at the given levels and crest travel.
-    /// Crest height of a weir = `crest_at_zero_m + travel_m`. Levels are read clamped at 0; a pump
-    /// does not draw from an empty volume.
-    pub fn flows(&self, levels_m: &[f64], travel_m: f64, out: &mut [f64]) {
+    /// Flow of every element (m^3/s, positive src -> dst) at the given levels, crest travel
+    /// and input. Crest height of a weir = `crest_at_zero_m + travel_m`. Levels are read clamped
+    /// at 0; a pump does not draw from an empty volume.
+    pub fn flows(&self, levels_m: &[f64], travel_m: f64, input: f64, out: &mut [f64]) {
         for (e, q) in self.elements.iter().zip(out.iter_mut()) {
-            *q = Self::flow(e, levels_m, travel_m);
+            *q = self.flow(e, levels_m, travel_m, input);
         }
+    }
+
+    /// Elevation of node `n`'s floor above the datum (0 for reservoirs, drains, the outside).
+    #[inline]
+    fn floor_of(&self, n: usize) -> f64 {
+        self.volumes.get(n).map_or(0.0, |v| v.floor_m)
+    }
+
+    /// The head across an element that sits at the floor of its `from` volume, m: the upstream
+    /// surface less the downstream surface or the element's own elevation, whichever is
+    /// higher, `(z_s + h_s) - max(z_d + h_d, z_s)`: a free discharge (`h_s`) when the
+    /// downstream water is below the outlet (a tank above another, the Cascaded Tanks' upper
+    /// outlet), the submerged head `h_s - h_d` on one floor (eq 4). Negative: flow back.
+    #[inline]
+    fn head_m(&self, e: &Element, levels_m: &[f64]) -> f64 {
+        let (hs, hd) = (level_of(levels_m, e.src), level_of(levels_m, e.dst));
+        let (zs, zd) = (self.floor_of(e.src), self.floor_of(e.dst));
+        if zs == 0.0 && zd == 0.0 {
+            return hs - hd;
+        }
+        (zs + hs) - (zd + hd).max(zs)
     }
 
     /// Flow of one element, see [`Network::flows`].
     #[inline]
-    pub fn flow(e: &Element, levels_m: &[f64], travel_m: f64) -> f64 {
-        match e.kind {
+    pub fn flow(&self, e: &Element, levels_m: &[f64], travel_m: f64, input: f64) -> f64 {
+        match &e.kind {
             ElementKind::Orifice {
                 area_m2,
                 laminar_head_m,
+                terms,
             } => {
-                let dh = level_of(levels_m, e.src) - level_of(levels_m, e.dst);
-                orifice_flow_m3_s(area_m2, dh, laminar_head_m)
+                let dh = self.head_m(e, levels_m);
+                let q = orifice_flow_m3_s(*area_m2, dh, *laminar_head_m);
+                if terms.is_plain() {
+                    q
+                } else {
+                    terms.apply(q, dh, *laminar_head_m)
+                }
             }
             ElementKind::Weir {
                 width_m,
                 discharge_coefficient,
                 crest_at_zero_m,
             } => weir_flow_m3_s(
-                discharge_coefficient,
-                width_m,
+                *discharge_coefficient,
+                *width_m,
                 level_of(levels_m, e.src),
                 crest_at_zero_m + travel_m,
             ),
+            ElementKind::Gate {
+                kind,
+                width_m,
+                discharge_coefficient,
+                height_m,
+            } => {
+                let hs = level_of(levels_m, e.src);
+                gate_flow_m3_s(
+                    *kind,
+                    *width_m,
+                    *discharge_coefficient,
+                    *height_m,
+                    hs,
+                    hs - self.head_m(e, levels_m),
+                )
+            }
             ElementKind::Pump { flow_m3_s } => match levels_m.get(e.src) {
                 Some(h) if *h <= 0.0 => 0.0,
-                _ => flow_m3_s,
+                _ => *flow_m3_s,
             },
+            ElementKind::VoltPump { curve } => match levels_m.get(e.src) {
+                Some(h) if *h <= 0.0 => 0.0,
+                _ => curve.flow_m3_s(input),
+            },
+            ElementKind::Inflow => match levels_m.get(e.src) {
+                Some(h) if *h <= 0.0 => 0.0,
+                _ => input.max(0.0),
+            },
+            ElementKind::Leak { conductance_m2_s } => {
+                leak_flow_m3_s(*conductance_m2_s, self.head_m(e, levels_m))
+            }
         }
     }
 
@@ -183,7 +298,7 @@ impl Network {
             return;
         }
         for (e, qe) in self.elements.iter().zip(q.iter_mut()) {
-            if matches!(e.kind, ElementKind::Pump { .. }) {
+            if e.kind.is_pump() {
                 *qe *= factor;
             }
         }
@@ -205,7 +320,7 @@ impl Network {
     /// Stage levels `base + a * net / A`.
     fn stage(&self, base: &[f64], a_s: f64, net: &[f64], out: &mut [f64]) {
         for (((o, b), v), n) in out.iter_mut().zip(base).zip(&self.volumes).zip(net) {
-            *o = b + a_s * n / v.area_m2;
+            *o = v.advance(*b, a_s * n);
         }
     }
 
@@ -231,20 +346,21 @@ impl Network {
     ) {
         let mid = 0.5 * (travel0_m + travel1_m);
         let pf = s.pump_flow_factor;
+        let u = s.input;
         let [k1, k2, k3, k4] = &mut s.k;
-        self.flows(levels_m, travel0_m, k1);
+        self.flows(levels_m, travel0_m, u, k1);
         self.scale_pumps(k1, pf);
         self.net_inflow(k1, &mut s.net_m3_s);
         self.stage(levels_m, 0.5 * h_s, &s.net_m3_s, &mut s.stage_level_m);
-        self.flows(&s.stage_level_m, mid, k2);
+        self.flows(&s.stage_level_m, mid, u, k2);
         self.scale_pumps(k2, pf);
         self.net_inflow(k2, &mut s.net_m3_s);
         self.stage(levels_m, 0.5 * h_s, &s.net_m3_s, &mut s.stage_level_m);
-        self.flows(&s.stage_level_m, mid, k3);
+        self.flows(&s.stage_level_m, mid, u, k3);
         self.scale_pumps(k3, pf);
         self.net_inflow(k3, &mut s.net_m3_s);
         self.stage(levels_m, h_s, &s.net_m3_s, &mut s.stage_level_m);
-        self.flows(&s.stage_level_m, travel1_m, k4);
+        self.flows(&s.stage_level_m, travel1_m, u, k4);
         self.scale_pumps(k4, pf);
         for ((((q, a), b), c), d) in flows_m3_s
             .iter_mut()
@@ -259,7 +375,7 @@ impl Network {
         self.net_inflow(flows_m3_s, &mut s.net_m3_s);
         let nv = self.volumes.len();
         for ((h, v), n) in levels_m.iter_mut().zip(&self.volumes).zip(&s.net_m3_s) {
-            *h = (*h + h_s * n / v.area_m2).max(0.0);
+            *h = v.advance(*h, h_s * n).max(0.0);
         }
         for (r, n) in reservoirs_m3.iter_mut().zip(s.net_m3_s.iter().skip(nv)) {
             *r = (*r + h_s * n).max(0.0);
@@ -267,11 +383,41 @@ impl Network {
         for (c, q) in cumulative_m3.iter_mut().zip(flows_m3_s.iter()) {
             *c += h_s * q;
         }
+        self.spill(levels_m, reservoirs_m3);
+    }
+
+    /// Every volume above its rim spills the excess at once (src/components.rs,
+    /// [`RimOverflow`]); a volume that catches a share may spill in turn (volumes in model
+    /// order, each once per sub-step).
+    fn spill(&self, levels_m: &mut [f64], reservoirs_m3: &mut [f64]) {
+        let nv = self.volumes.len();
+        for i in 0..nv {
+            let Some(o) = self.volumes[i].overflow else {
+                continue;
+            };
+            let h = levels_m[i];
+            if h <= o.level_m {
+                continue;
+            }
+            let v = &self.volumes[i];
+            let excess_m3 = v.storage_m3(h) - v.storage_m3(o.level_m);
+            levels_m[i] = o.level_m;
+            let caught_m3 = o.fraction * excess_m3;
+            match o.to {
+                Some(j) if j < nv => levels_m[j] = self.volumes[j].advance(levels_m[j], caught_m3),
+                Some(j) => {
+                    if let Some(r) = reservoirs_m3.get_mut(j - nv) {
+                        *r += caught_m3;
+                    }
+                }
+                None => {}
+            }
+        }
     }
 
     fn storage_m3(&self, levels_m: &[f64], reservoirs_m3: &[f64], n: usize) -> f64 {
         match (self.volumes.get(n), levels_m.get(n)) {
-            (Some(v), Some(h)) => v.area_m2 * h,
+            (Some(v), Some(h)) => v.storage_m3(*h),
             _ => reservoirs_m3
                 .get(n.wrapping_sub(self.volumes.len()))
                 .copied()

@@ -44,6 +44,8 @@
 
 pub mod bounds;
 mod build;
+mod build_rig;
+pub(crate) mod components;
 mod drive;
 mod error;
 pub mod hydraulics;
@@ -57,12 +59,15 @@ mod sea;
 pub mod sea_response;
 mod sensors;
 pub mod stepper;
+pub mod topology;
 mod uncertain;
 
 pub use build::MAX_MICROSTEPS_PER_STEP;
 pub use drive::{replay_reduced, PulseProfile};
 pub use error::{ModelError, ModelErrorKind, PlantError};
-pub use plant::{ChannelInfo, Fidelity, Health, Plant, PlantState, StepReport};
+pub use plant::{
+    ChannelInfo, Fidelity, Health, InputSpec, InputUnit, Plant, PlantState, StepReport,
+};
 pub use uncertain::UncertainField;
 pub use wire::{Seconds, Steps};
 

@@ -2,8 +2,10 @@
 //! span for error messages) and the mapping of TOML/serde errors to [`ModelError`].
 //!
 //! Layout: one `[model]` header, an optional `[solver]`, then arrays of components by kind:
-//! `[[reservoir]]`, `[[volume]]`, `[[orifice]]`, `[[weir]]`, `[[pump]]`, `[[probe]]`,
-//! `[[potentiometer]]`, and one `[drive]` table whose sub-tables are the drive chain in order
+//! `[[reservoir]]`, `[[drain]]`, `[[volume]]`, `[[orifice]]`, `[[weir]]`, `[[gate]]`,
+//! `[[pump]]`, `[[inflow]]`, `[[leak]]`, `[[probe]]`, `[[level_sensor]]`, `[[potentiometer]]`,
+//! an optional `[input]` (what the command is: steps, volts or a flow; none for a rig without
+//! input), and, for a rig driven in steps, one `[drive]` table whose sub-tables are the drive chain in order
 //! (`pulse_generator` -> `stepper` + `driver` -> `worm_gear` -> `lead_screw` -> `end_stops`,
 //! with `load` the torque the chain reflects back). Connections are by name: `from`/`to` on
 //! flow elements, `volume` on weirs and probes, `drive` on weirs, `crest` (a weir) on
@@ -38,6 +40,18 @@ pub(crate) struct RawModel {
     #[serde(default)]
     pub pump: Vec<RawPump>,
     #[serde(default)]
+    pub drain: Vec<RawDrain>,
+    #[serde(default)]
+    pub gate: Vec<RawGate>,
+    #[serde(default)]
+    pub inflow: Vec<RawInflow>,
+    #[serde(default)]
+    pub leak: Vec<RawLeak>,
+    #[serde(default)]
+    pub level_sensor: Vec<RawLevelSensor>,
+    #[serde(default)]
+    pub input: Option<RawInput>,
+    #[serde(default)]
     pub probe: Vec<RawProbe>,
     #[serde(default)]
     pub potentiometer: Vec<RawPotentiometer>,
@@ -58,6 +72,12 @@ pub(crate) const ROOT_KEYS: &[&str] = &[
     "orifice",
     "weir",
     "pump",
+    "drain",
+    "gate",
+    "inflow",
+    "leak",
+    "level_sensor",
+    "input",
     "probe",
     "potentiometer",
     "drive",
@@ -105,16 +125,33 @@ pub(crate) struct RawReservoir {
     pub volume_m3: Num,
 }
 
+/// A volume: prismatic (`area_m2`) or with a plan area against level (`area_by_level_m_m2`,
+/// points `[level_m, area_m2]`); exactly one of the two. `overflow_level_m` gives it a rim
+/// (src/components.rs), `overflow_to` the node that catches `overflow_fraction` of the spill.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawVolume {
     pub name: Name,
-    pub area_m2: Num,
+    #[serde(default)]
+    pub area_m2: Option<Num>,
+    #[serde(default)]
+    pub area_by_level_m_m2: Option<Spanned<Vec<Spanned<[f64; 2]>>>>,
     pub max_level_m: Num,
     #[serde(default)]
     pub initial_level_m: Option<Num>,
+    /// Elevation of the floor above the datum of drains and reservoirs (default 0).
+    #[serde(default)]
+    pub floor_m: Option<Num>,
+    #[serde(default)]
+    pub overflow_level_m: Option<Num>,
+    #[serde(default)]
+    pub overflow_to: Option<Name>,
+    #[serde(default)]
+    pub overflow_fraction: Option<Num>,
 }
 
+/// A Torricelli orifice from a volume to a volume, reservoir or drain (eq 4 and the optional
+/// terms of src/components.rs).
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RawOrifice {
@@ -124,6 +161,87 @@ pub(crate) struct RawOrifice {
     pub area_m2: Num,
     #[serde(default)]
     pub laminar_head_m: Option<Num>,
+    #[serde(default)]
+    pub discharge_coefficient: Option<Num>,
+    #[serde(default)]
+    pub laminar_m2_s: Option<Num>,
+    #[serde(default)]
+    pub head_exponent: Option<Num>,
+    #[serde(default)]
+    pub reference_head_m: Option<Num>,
+}
+
+/// A drain: a node at level 0 that takes (or gives) any volume.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawDrain {
+    pub name: Name,
+}
+
+/// A gate of fixed height between a volume and a node (`kind` undershot or overshot).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawGate {
+    pub name: Name,
+    pub from: Name,
+    pub to: Name,
+    pub kind: Name,
+    pub width_m: Num,
+    pub discharge_coefficient: Num,
+    /// The opening (undershot) or the crest above the floor (overshot).
+    pub height_m: Num,
+}
+
+/// The rig's input as a flow into a node (`[input] unit` a flow).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawInflow {
+    pub name: Name,
+    #[serde(default)]
+    pub from: Option<Name>,
+    pub to: Name,
+}
+
+/// A linear leak between two nodes.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawLeak {
+    pub name: Name,
+    pub from: Name,
+    pub to: Name,
+    pub conductance_m2_s: Num,
+}
+
+/// A level sensor on a volume in its own unit (`unit`: V, mA, cm, mm, m); `gain_per_m`,
+/// `offset`, `noise_sigma`, `resolution` are in that unit (per m of level for the gain).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawLevelSensor {
+    pub name: Name,
+    pub volume: Name,
+    pub unit: Name,
+    pub gain_per_m: Num,
+    #[serde(default)]
+    pub offset: Option<Num>,
+    #[serde(default)]
+    pub noise_sigma: Option<Num>,
+    #[serde(default)]
+    pub resolution: Option<Num>,
+    #[serde(default)]
+    pub delay_s: Option<Num>,
+}
+
+/// `[input]`: what the rig's command is (`unit`: steps for the drive; V for voltage-driven
+/// pumps; m3/s or L/s for an inflow), its port name and its range (in `unit`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawInput {
+    pub name: Name,
+    pub unit: Name,
+    #[serde(default)]
+    pub min: Option<Num>,
+    #[serde(default)]
+    pub max: Option<Num>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -144,7 +262,13 @@ pub(crate) struct RawPump {
     pub name: Name,
     pub from: Name,
     pub to: Name,
-    pub flow_m3_s: Num,
+    /// A constant flow; or, driven by the `[input]` voltage, a gain or a curve (exactly one).
+    #[serde(default)]
+    pub flow_m3_s: Option<Num>,
+    #[serde(default)]
+    pub flow_m3_s_per_v: Option<Num>,
+    #[serde(default)]
+    pub flow_curve_v_m3_s: Option<Spanned<Vec<Spanned<[f64; 2]>>>>,
 }
 
 #[derive(Debug, Deserialize)]

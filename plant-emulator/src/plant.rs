@@ -32,6 +32,51 @@ pub enum Fidelity {
     Full,
 }
 
+/// What a rig's command is (`[input]` in its model file).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputUnit {
+    /// Stepper steps, the target of the `[drive]` (the flume).
+    Steps,
+    /// Volts, driving the rig's voltage pumps (`flow_m3_s_per_v`, `flow_curve_v_m3_s`).
+    Volts,
+    /// A flow into the rig's `[[inflow]]`, m^3/s.
+    CubicMetresPerSecond,
+    /// A flow into the rig's `[[inflow]]`, L/s.
+    LitresPerSecond,
+}
+
+impl InputUnit {
+    /// The unit as written in model files and column mappings.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            InputUnit::Steps => "steps",
+            InputUnit::Volts => "V",
+            InputUnit::CubicMetresPerSecond => "m3/s",
+            InputUnit::LitresPerSecond => "L/s",
+        }
+    }
+    /// The input in the network's unit (V stay V; flows in m^3/s).
+    fn to_network(self, u: f64) -> f64 {
+        match self {
+            InputUnit::LitresPerSecond => u * 1e-3,
+            _ => u,
+        }
+    }
+}
+
+/// A rig's input: its port name, unit and range (a command outside is clamped to it).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputSpec {
+    /// Port name, e.g. `u` (the column mapping's name).
+    pub name: String,
+    /// Unit.
+    pub unit: InputUnit,
+    /// Lowest command, in `unit`.
+    pub min: f64,
+    /// Highest command, in `unit`.
+    pub max: f64,
+}
+
 /// Name and unit of one output channel.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ChannelInfo {
@@ -95,7 +140,10 @@ pub struct Plant {
     pub(crate) name: String,
     pub(crate) fidelity: Fidelity,
     pub(crate) net: Network,
-    pub(crate) drive: Drive,
+    /// The stepper drive, for a rig commanded in steps (the flume); `None` otherwise.
+    pub(crate) drive: Option<Drive>,
+    /// The rig's input; `None` for a rig without one (a draining tank).
+    pub(crate) input: Option<InputSpec>,
     pub(crate) sensors: Vec<Sensor>,
     pub(crate) sensor_info: Vec<ChannelInfo>,
     pub(crate) truth_reduced: Vec<ChannelInfo>,
@@ -231,28 +279,50 @@ impl Plant {
     pub fn uncertain(&self) -> &[crate::uncertain::UncertainField] {
         &self.uncertain
     }
+    /// The rig's input (`[input]`, or the drive's steps for a model with a `[drive]`), `None`
+    /// for a rig without one.
+    pub fn input(&self) -> Option<&InputSpec> {
+        self.input.as_ref()
+    }
+    /// Whether the rig is commanded in stepper steps through a `[drive]` (the flume). The drive
+    /// getters below ([`Plant::steps_per_mm`], [`Plant::travel_limits`],
+    /// [`Plant::max_step_rate_steps_per_s`]) describe that drive; a rig without one has no
+    /// travel: they give 0 there, and the bench refuses such a rig where it needs a drive.
+    pub fn has_drive(&self) -> bool {
+        self.drive.is_some()
+    }
     /// The reduced drive's pulse-generator profile (for replaying commands without the
-    /// hydraulics: [`crate::replay_reduced`]).
-    pub fn pulse_profile(&self) -> crate::PulseProfile {
-        self.drive.profile()
+    /// hydraulics: [`crate::replay_reduced`]); `None` without a drive.
+    pub fn pulse_profile(&self) -> Option<crate::PulseProfile> {
+        self.drive.as_ref().map(Drive::profile)
     }
-    /// Microsteps per mm of crest travel.
+    /// Microsteps per mm of crest travel (0 without a drive).
     pub fn steps_per_mm(&self) -> f64 {
-        self.drive.steps_per_mm
+        self.drive.as_ref().map_or(0.0, |d| d.steps_per_mm)
     }
-    /// End stops in steps.
+    /// End stops in steps ((0, 0) without a drive).
     pub fn travel_limits(&self) -> (Steps, Steps) {
-        (Steps(self.drive.min_steps), Steps(self.drive.max_steps))
+        self.drive.as_ref().map_or((Steps(0), Steps(0)), |d| {
+            (Steps(d.min_steps), Steps(d.max_steps))
+        })
     }
-    /// Pulse-generator rate limit.
+    /// Pulse-generator rate limit (0 without a drive).
     pub fn max_step_rate_steps_per_s(&self) -> f64 {
-        self.drive.spec.max_rate_steps_per_s
+        self.drive
+            .as_ref()
+            .map_or(0.0, |d| d.spec.max_rate_steps_per_s)
+    }
+    /// The drive's pulse-generator tick, or `max_dt_s` (one tick a step) without a drive.
+    pub(crate) fn tick_s(&self) -> f64 {
+        self.drive
+            .as_ref()
+            .map_or(self.solver.max_dt_s, |d| d.spec.tick_s)
     }
     /// The most sub-steps of one kind (hydraulic, motor, pulse-generator tick) that one step of
     /// [`Plant::max_dt_s`] takes: at most [`crate::bounds::MAX_SUBSTEPS_PER_STEP`] for every
     /// plant that loaded, so a step's work is bounded.
     pub fn max_substeps_per_step(&self) -> f64 {
-        crate::bounds::counts(self.solver.steps(self.drive.spec.tick_s))
+        crate::bounds::counts(self.solver.steps(self.tick_s()))
             .iter()
             .map(|c| c.count)
             .fold(0.0, f64::max)
@@ -262,9 +332,9 @@ impl Plant {
     pub fn max_dt_s(&self) -> f64 {
         self.solver.max_dt_s
     }
-    /// Motor, driver and load parameters of the full-fidelity drive.
-    pub fn motor(&self) -> &crate::stepper::MotorParams {
-        &self.drive.motor
+    /// Motor, driver and load parameters of the full-fidelity drive (`None` without a drive).
+    pub fn motor(&self) -> Option<&crate::stepper::MotorParams> {
+        self.drive.as_ref().map(|d| &d.motor)
     }
     /// Measured channels, in `sense` order.
     pub fn sensors(&self) -> &[ChannelInfo] {
@@ -286,8 +356,8 @@ impl Plant {
     pub fn truth_index_of_sensor(&self, name: &str) -> Option<usize> {
         let s = self.sensors.iter().find(|s| s.name == name)?;
         Some(match s.kind {
-            crate::sensors::SensorKind::Probe { volume, .. } => volume,
-            crate::sensors::SensorKind::Potentiometer { .. } => self.net.volumes.len(),
+            SensorKind::Probe { volume, .. } | SensorKind::Level { volume, .. } => volume,
+            SensorKind::Potentiometer { .. } => self.net.volumes.len(),
         })
     }
 
@@ -305,7 +375,7 @@ impl Plant {
             .iter()
             .enumerate()
             .find_map(|(i, e)| match e.kind {
-                crate::hydraulics::ElementKind::Orifice { area_m2, .. } if e.dst == volume => {
+                ElementKind::Orifice { area_m2, .. } if e.dst == volume => {
                     Some((nv + 2 + i, area_m2))
                 }
                 _ => None,
@@ -373,7 +443,7 @@ impl Plant {
                     common_level_m
                 }
             };
-            let travel_m = steps as f64 / self.drive.steps_per_mm * 1e-3;
+            let travel_m = steps as f64 / self.steps_per_mm() * 1e-3;
             s.basin
                 .state_at_rest_per_volume([per_volume(0), per_volume(1)], travel_m)
         });
@@ -385,9 +455,14 @@ impl Plant {
             reservoir_m3: self.net.reservoirs.iter().map(|r| r.volume_m3).collect(),
             transferred_m3: vec![0.0; ne],
             flow_m3_s: vec![0.0; ne],
-            pulses: Pulses::at_rest(steps, self.drive.spec.tick_s),
-            motor: self.drive.motor.rest(steps, self.drive.cos_sin(steps)),
-            travel_mm: steps as f64 / self.drive.steps_per_mm,
+            pulses: Pulses::at_rest(steps, self.tick_s()),
+            motor: self.drive.as_ref().map_or_else(MotorState::default, |d| {
+                d.motor.rest(steps, d.cos_sin(steps))
+            }),
+            travel_mm: self
+                .drive
+                .as_ref()
+                .map_or(0.0, |d| steps as f64 / d.steps_per_mm),
             rng: ChaCha8Rng::seed_from_u64(seed),
             scratch: Scratch::new(&self.net),
             delays: self
@@ -402,7 +477,34 @@ impl Plant {
     /// The model's initial state: every volume at its `initial_level_m`, reservoirs full, the
     /// drive at rest at the lower end stop.
     pub fn initial_state(&self, seed: u64) -> PlantState {
-        self.state_with(0.0, self.drive.min_steps, seed, true)
+        self.state_with(0.0, self.travel_limits().0 .0, seed, true)
+    }
+
+    /// The model's initial state with every volume at `level_m[i]` (m, model order) instead of
+    /// its `initial_level_m`: where a fit starts a simulation. Errors when the count differs
+    /// from the volumes' or a level is negative, not finite or above its volume's
+    /// `max_level_m`.
+    pub fn state_at_levels(&self, level_m: &[f64], seed: u64) -> Result<PlantState, PlantError> {
+        if level_m.len() != self.net.volumes.len() {
+            return Err(PlantError::NoEquilibrium {
+                reason: "one level per volume is needed",
+            });
+        }
+        for (h, v) in level_m.iter().zip(&self.net.volumes) {
+            if !h.is_finite() {
+                return Err(PlantError::NonFinite {
+                    quantity: "level_m",
+                });
+            }
+            if *h < 0.0 || *h > v.max_level_m {
+                return Err(PlantError::NoEquilibrium {
+                    reason: "a level below 0 or above its volume's max_level_m",
+                });
+            }
+        }
+        let mut st = self.initial_state(seed);
+        st.level_m.copy_from_slice(level_m);
+        Ok(st)
     }
 
     /// Total weir flow (m^3/s) with every volume at `level_m` and the crest at `travel_m`.
@@ -458,7 +560,11 @@ impl Plant {
             });
         }
         let h = level_cm / 100.0;
-        let d = &self.drive;
+        let Some(d) = &self.drive else {
+            return Err(PlantError::NoEquilibrium {
+                reason: "the rig has no drive (its equilibrium is set by its input)",
+            });
+        };
         let (lo_m, hi_m) = (
             d.min_steps as f64 / d.steps_per_mm * 1e-3,
             d.max_steps as f64 / d.steps_per_mm * 1e-3,
@@ -500,7 +606,7 @@ impl Plant {
         // Every volume must balance on its own at equal levels.
         let mut net = vec![0.0; nv + self.net.reservoirs.len()];
         for e in &self.net.elements {
-            let q = Network::flow(e, &state.level_m, x_m);
+            let q = self.net.flow(e, &state.level_m, x_m, 0.0);
             if let Some(s) = net.get_mut(e.src) {
                 *s -= q;
             }
@@ -526,8 +632,37 @@ impl Plant {
     }
 
     /// Advance by `dt` toward the commanded step position `target`. Never panics; problems are
-    /// reported in the returned (and stored, sticky) health.
+    /// reported in the returned (and stored, sticky) health. A rig without a drive holds the
+    /// input it was last given ([`Plant::step_input`]) and ignores `target`.
     pub fn step(&self, state: &mut PlantState, target: Steps, dt: Seconds) -> StepReport {
+        self.advance(state, Some(target.0), dt)
+    }
+
+    /// Advance by `dt` with the rig's input held at `u` (in [`Plant::input`]'s unit, clamped to
+    /// its range): steps for a rig with a drive (rounded to the nearest step), volts for a
+    /// voltage-driven pump, a flow for an inflow; ignored by a rig without an input. A
+    /// non-finite `u` is reported as `Health::NonFinite { quantity: "input" }` (sticky).
+    pub fn step_input(&self, state: &mut PlantState, u: f64, dt: Seconds) -> StepReport {
+        if state.health != Health::Ok {
+            return health_of(state.health);
+        }
+        let Some(spec) = &self.input else {
+            return self.advance(state, None, dt);
+        };
+        if !u.is_finite() {
+            state.health = Health::NonFinite { quantity: "input" };
+            return health_of(state.health);
+        }
+        let u = u.clamp(spec.min, spec.max);
+        if spec.unit == InputUnit::Steps {
+            return self.advance(state, Some(u.round() as i64), dt);
+        }
+        state.scratch.input = spec.unit.to_network(u);
+        self.advance(state, None, dt)
+    }
+
+    /// The step itself: the drive (when there is one) toward `target`, then the hydraulics.
+    fn advance(&self, state: &mut PlantState, target: Option<i64>, dt: Seconds) -> StepReport {
         if state.health != Health::Ok {
             return health_of(state.health);
         }
@@ -541,72 +676,15 @@ impl Plant {
         }
         let n = (dt_s / self.solver.max_substep_s).ceil().max(1.0);
         let h = dt_s / n;
-        let d = &self.drive;
-        let clamped = d.clamp_target(target.0);
+        let drive = self.drive.as_ref().zip(target);
+        let clamped = drive.map(|(d, t)| d.clamp_target(t));
         let mut hit = false;
-        let full = self.fidelity == Fidelity::Full;
         for _ in 0..(n as u64) {
             let x0_m = state.travel_mm * 1e-3;
-            let motor = if full { Some(&mut state.motor) } else { None };
-            hit |= drive::advance(
-                d,
-                &mut state.pulses,
-                motor,
-                clamped,
-                h,
-                self.solver.motor_substep_s,
-            );
-            let rotor = if full {
-                d.motor.microsteps(state.motor.x[2])
-            } else {
-                state.pulses.at(state.pulses.elapsed_s, d.spec.tick_s) as f64
-            };
-            state.travel_mm = rotor / d.steps_per_mm;
-            if let (Some(sea), Some(cells)) = (&self.sea, &mut state.cells) {
-                if let Err(f) = crate::sea::substep(
-                    &self.net,
-                    &sea.basin,
-                    cells,
-                    &mut state.level_m,
-                    &mut state.reservoir_m3,
-                    &mut state.transferred_m3,
-                    &mut state.flow_m3_s,
-                    state.scratch.pump_flow_factor,
-                    x0_m,
-                    state.travel_mm * 1e-3,
-                    h,
-                ) {
-                    state.health = match f {
-                        BasinFault::Negative(value) => Health::OutOfRange {
-                            quantity: "sea cell level_m",
-                            value,
-                        },
-                        BasinFault::TooManySubsteps(value) => Health::OutOfRange {
-                            quantity: "sea sub-steps per step",
-                            value,
-                        },
-                        BasinFault::NonFinite | BasinFault::BadInput => Health::NonFinite {
-                            quantity: "sea cell level_m",
-                        },
-                    };
-                    break;
-                }
-                continue;
+            if let (Some((d, _)), Some(c)) = (drive, clamped) {
+                hit |= self.advance_drive(d, state, c, h);
             }
-            self.net.rk4_step(
-                &mut state.level_m,
-                &mut state.reservoir_m3,
-                &mut state.transferred_m3,
-                &mut state.flow_m3_s,
-                &mut state.scratch,
-                x0_m,
-                state.travel_mm * 1e-3,
-                h,
-            );
-            if !state.flow_m3_s.iter().sum::<f64>().is_finite() {
-                state.health = Health::NonFinite {
-                    quantity: "flow_m3_s",
-                };
+            if !self.hydraulic_substep(state, x0_m, h) {
                 break;
             }
         }
@@ -614,12 +692,90 @@ impl Plant {
         if state.health == Health::Ok {
             state.health = self.postcheck(state);
         }
+        let Some(((d, target), clamped)) = drive.zip(clamped) else {
+            return health_of(state.health);
+        };
         let commanded = state.pulses.at(state.pulses.elapsed_s, d.spec.tick_s);
         let at_limit = commanded <= d.min_steps || commanded >= d.max_steps;
         StepReport {
             health: state.health,
-            at_end_stop: hit || (at_limit && clamped != target.0),
+            at_end_stop: hit || (at_limit && clamped != target),
         }
+    }
+
+    /// The drive over one hydraulic sub-step `h_s`; the crest travel follows the rotor.
+    /// Returns whether it hit an end stop.
+    fn advance_drive(&self, d: &Drive, state: &mut PlantState, clamped: i64, h_s: f64) -> bool {
+        let full = self.fidelity == Fidelity::Full;
+        let motor = if full { Some(&mut state.motor) } else { None };
+        let hit = drive::advance(
+            d,
+            &mut state.pulses,
+            motor,
+            clamped,
+            h_s,
+            self.solver.motor_substep_s,
+        );
+        let rotor = if full {
+            d.motor.microsteps(state.motor.x[2])
+        } else {
+            state.pulses.at(state.pulses.elapsed_s, d.spec.tick_s) as f64
+        };
+        state.travel_mm = rotor / d.steps_per_mm;
+        hit
+    }
+
+    /// One hydraulic sub-step `h_s` (the two volumes' RK4, or the Saint-Venant channel), the
+    /// crest moving from `x0_m` to the state's travel. Returns false once health is lost.
+    fn hydraulic_substep(&self, state: &mut PlantState, x0_m: f64, h_s: f64) -> bool {
+        if let (Some(sea), Some(cells)) = (&self.sea, &mut state.cells) {
+            if let Err(f) = crate::sea::substep(
+                &self.net,
+                &sea.basin,
+                cells,
+                &mut state.level_m,
+                &mut state.reservoir_m3,
+                &mut state.transferred_m3,
+                &mut state.flow_m3_s,
+                state.scratch.pump_flow_factor,
+                x0_m,
+                state.travel_mm * 1e-3,
+                h_s,
+            ) {
+                state.health = match f {
+                    BasinFault::Negative(value) => Health::OutOfRange {
+                        quantity: "sea cell level_m",
+                        value,
+                    },
+                    BasinFault::TooManySubsteps(value) => Health::OutOfRange {
+                        quantity: "sea sub-steps per step",
+                        value,
+                    },
+                    BasinFault::NonFinite | BasinFault::BadInput => Health::NonFinite {
+                        quantity: "sea cell level_m",
+                    },
+                };
+                return false;
+            }
+            return true;
+        }
+        self.net.rk4_step(
+            &mut state.level_m,
+            &mut state.reservoir_m3,
+            &mut state.transferred_m3,
+            &mut state.flow_m3_s,
+            &mut state.scratch,
+            x0_m,
+            state.travel_mm * 1e-3,
+            h_s,
+        );
+        if !state.flow_m3_s.iter().sum::<f64>().is_finite() {
+            state.health = Health::NonFinite {
+                quantity: "flow_m3_s",
+            };
+            return false;
+        }
+        true
     }
 
     fn precheck(&self, state: &PlantState, dt_s: f64) -> Option<Health> {
@@ -700,7 +856,10 @@ impl Plant {
                 quantity: "motor state",
             };
         }
-        let i_lim = 10.0 * self.drive.motor.peak_current_a;
+        let i_lim = self
+            .drive
+            .as_ref()
+            .map_or(f64::INFINITY, |d| 10.0 * d.motor.peak_current_a);
         for i in [state.motor.x[0], state.motor.x[1]] {
             if i.abs() > i_lim {
                 return Health::OutOfRange {
@@ -718,12 +877,12 @@ impl Plant {
     }
 
     fn rotor_steps(&self, state: &PlantState) -> f64 {
+        let Some(d) = &self.drive else {
+            return 0.0;
+        };
         match self.fidelity {
-            Fidelity::Full => self.drive.motor.microsteps(state.motor.x[2]),
-            Fidelity::Reduced => state
-                .pulses
-                .at(state.pulses.elapsed_s, self.drive.spec.tick_s)
-                as f64,
+            Fidelity::Full => d.motor.microsteps(state.motor.x[2]),
+            Fidelity::Reduced => state.pulses.at(state.pulses.elapsed_s, d.spec.tick_s) as f64,
         }
     }
 
@@ -731,31 +890,59 @@ impl Plant {
     /// Draws one standard-normal sample per sensor from the state's generator.
     /// A sensor with a transport delay reports its quantity `delay_s` earlier (sensors.rs).
     pub fn sense(&self, state: &mut PlantState, out: &mut [f64]) {
+        self.read(state, out, true);
+    }
+
+    /// The sensors' readings without noise or quantisation (gain, offset and transport delay
+    /// kept), in `sensors()` order: what a fit of the model compares with a recording. Draws
+    /// nothing from the state's generator.
+    pub fn sense_noise_free(&self, state: &mut PlantState, out: &mut [f64]) {
+        self.read(state, out, false);
+    }
+
+    fn read(&self, state: &mut PlantState, out: &mut [f64], noisy: bool) {
         let t = state.time_s;
         for (i, (s, o)) in self.sensors.iter().zip(out.iter_mut()).enumerate() {
-            let z: f64 = StandardNormal.sample(&mut state.rng);
+            let z: f64 = if noisy {
+                StandardNormal.sample(&mut state.rng)
+            } else {
+                0.0
+            };
+            let level = |v: usize| state.level_m.get(v).copied().unwrap_or(f64::NAN);
             let now = match s.kind {
-                SensorKind::Probe { volume, .. } => {
-                    state.level_m.get(volume).copied().unwrap_or(f64::NAN) * 100.0
-                }
+                SensorKind::Probe { volume, .. } => level(volume) * 100.0,
                 SensorKind::Potentiometer { .. } => state.travel_mm,
+                SensorKind::Level {
+                    volume, gain_per_m, ..
+                } => gain_per_m * level(volume),
             };
             let x = match state.delays.get_mut(i) {
                 Some(line) => line.push_and_read(t, now),
                 None => now,
             };
-            *o = match s.kind {
+            let (offset, sigma, resolution) = match s.kind {
                 SensorKind::Probe {
                     noise_sigma_cm,
                     resolution_cm,
                     offset_cm,
                     ..
-                } => quantise(x + offset_cm + noise_sigma_cm * z, resolution_cm),
+                } => (offset_cm, noise_sigma_cm, resolution_cm),
                 SensorKind::Potentiometer {
                     noise_sigma_mm,
                     resolution_mm,
                     offset_mm,
-                } => quantise(x + offset_mm + noise_sigma_mm * z, resolution_mm),
+                } => (offset_mm, noise_sigma_mm, resolution_mm),
+                SensorKind::Level {
+                    offset,
+                    noise_sigma,
+                    resolution,
+                    ..
+                } => (offset, noise_sigma, resolution),
+            };
+            *o = if noisy {
+                quantise(x + offset + sigma * z, resolution)
+            } else {
+                x + offset
             };
         }
     }
@@ -764,23 +951,22 @@ impl Plant {
     pub fn truth(&self, state: &PlantState, out: &mut [f64]) {
         let travel_m = state.travel_mm * 1e-3;
         let levels = state.level_m.iter().map(|h| h * 100.0);
-        let drive = [state.travel_mm, self.rotor_steps(state)];
+        let drive = [state.travel_mm, self.rotor_steps(state)]
+            .into_iter()
+            .take(if self.drive.is_some() { 2 } else { 0 });
         let pf = state.scratch.pump_flow_factor;
+        let u = state.scratch.input;
         let panel_m3_s = match (&self.sea, &state.cells) {
             (Some(s), Some(c)) => Some(s.basin.panel_flow_m3_s(c)),
             _ => None,
         };
         let flows = self.net.elements.iter().map(|e| {
-            let f = if matches!(e.kind, ElementKind::Pump { .. }) {
-                pf
-            } else {
-                1.0
-            };
+            let f = if e.kind.is_pump() { pf } else { 1.0 };
             match (panel_m3_s, &e.kind) {
                 // The channel's orifice flow is its panel face's, not a function of the two
                 // probe cells' levels.
                 (Some(q), ElementKind::Orifice { .. }) => q * 1e3,
-                _ => Network::flow(e, &state.level_m, travel_m) * f * 1e3,
+                _ => self.net.flow(e, &state.level_m, travel_m, u) * f * 1e3,
             }
         });
         let currents = [state.motor.x[0], state.motor.x[1]].into_iter().take(

@@ -267,13 +267,23 @@ impl SaintVenantBasin {
         if net.volumes.len() != 2 {
             return Err(SeaModelError::NotTwoVolume("it needs exactly two volumes"));
         }
+        if net
+            .volumes
+            .iter()
+            .any(|v| v.table.is_some() || v.overflow.is_some())
+        {
+            return Err(SeaModelError::NotTwoVolume(
+                "its volumes must be prismatic, on the datum, without a rim overflow",
+            ));
+        }
         let (mut orifice, mut weir, mut pump) = (None, None, 0.0);
         for e in &net.elements {
             match e.kind {
                 ElementKind::Orifice {
                     area_m2,
                     laminar_head_m,
-                } if e.src == 0 && e.dst == 1 && orifice.is_none() => {
+                    terms,
+                } if e.src == 0 && e.dst == 1 && orifice.is_none() && terms.is_plain() => {
                     orifice = Some((area_m2, laminar_head_m))
                 }
                 ElementKind::Weir {

@@ -81,7 +81,7 @@ pub(crate) fn substep(
     let elements = &net.elements;
     // A pump does not draw from an empty reservoir.
     let dry = elements.iter().any(|e| {
-        matches!(e.kind, ElementKind::Pump { .. })
+        e.kind.is_pump()
             && reservoir_m3
                 .get(e.src.wrapping_sub(nv))
                 .is_some_and(|r| *r <= 0.0)
@@ -95,6 +95,8 @@ pub(crate) fn substep(
             ElementKind::Orifice { .. } => (v.last_orifice_m3_s, v.orifice_m3),
             ElementKind::Weir { .. } => (v.last_weir_m3_s, v.weir_m3),
             ElementKind::Pump { flow_m3_s } => (flow_m3_s * pf, flow_m3_s * pf * h_s),
+            // from_network admits no other element into the channel
+            _ => (0.0, 0.0),
         };
         if let Some(q) = flow_m3_s.get_mut(i) {
             *q = q_m3_s;

@@ -1,11 +1,17 @@
-//! Sensors: ultrasonic level probe on a volume (cm) and weir potentiometer (mm of crest travel).
+//! Sensors: ultrasonic level probe on a volume (cm), weir potentiometer (mm of crest travel),
+//! and the general level sensor (`[[level_sensor]]`: a transmitter in V, mA, cm, mm or m).
 //!
-//! Measurement model (both): `y = quantise(x_true + offset + sigma n, resolution)`, `n ~ N(0,1)`
+//! Measurement model (probe, potentiometer): `y = quantise(x_true + offset + sigma n, resolution)`, `n ~ N(0,1)`
 //! drawn from the state's ChaCha8 generator, `quantise(v, r) = r round(v / r)` (r = 0: none).
 //! Nominal values are the shared spec's chosen ones: probe sigma 0.01 cm, resolution 0.05 mm;
 //! potentiometer sigma 0.01 mm, resolution 0.01 mm.
 //!
-//! Transport delay (both, `delay_s` in the model file, default 0): the sensor reports the
+//! Level sensor: `y = quantise(G h + offset + sigma n, resolution)`, `h` the volume's level (m),
+//! `G` the gain in the sensor's unit per m (e.g. a 0-10 V transmitter over 0.25 m: 40 V/m; a
+//! 4-20 mA one: offset 4 mA, 64 mA/m), offset, sigma and resolution in the sensor's unit. Valid
+//! inside the transmitter's span (it is linear; the diagnosis's saturation effect adds a limit).
+//!
+//! Transport delay (every kind, `delay_s` in the model file, default 0): the sensor reports the
 //! quantity as it was `delay_s` earlier, `y(t) = quantise(x_true(t - D) + offset + sigma n, r)`
 //! (a pure dead time, e.g. a probe read through a slow acquisition chain, a stilling well or a
 //! remote logger). Noise and quantisation act at the reading, not at the delayed sample.
@@ -32,7 +38,18 @@ pub(crate) enum SensorKind {
         resolution_mm: f64,
         offset_mm: f64,
     },
+    Level {
+        volume: usize,
+        gain_per_m: f64,
+        offset: f64,
+        noise_sigma: f64,
+        resolution: f64,
+        unit: &'static str,
+    },
 }
+
+/// The units a `[[level_sensor]]` may read in.
+pub(crate) const LEVEL_SENSOR_UNITS: &[&str] = &["V", "mV", "mA", "cm", "mm", "m"];
 
 #[derive(Clone, Debug)]
 pub(crate) struct Sensor {

@@ -51,6 +51,11 @@ const NAMED_KINDS: &[&str] = &[
     "probe",
     "potentiometer",
     "reservoir",
+    "drain",
+    "gate",
+    "inflow",
+    "leak",
+    "level_sensor",
 ];
 
 /// Resolve and check every entry of `raw` against the file's text.

@@ -99,7 +99,10 @@ impl Flume {
             path: origin.into(),
             detail: "no sea/lagoon volume, orifice, weir or pump".into(),
         })?;
-        let profile = plant.pulse_profile();
+        let profile = plant.pulse_profile().ok_or_else(|| DiagnoseError::Model {
+            path: origin.into(),
+            detail: "no [drive]: the flume family replays the drive's pulse generator".into(),
+        })?;
         let calib =
             calibration::from_marks(plant.uncertain(), profile.max_rate_steps_per_s, origin)?;
         Ok(Self {

@@ -55,7 +55,11 @@ fn backwards_time_names_the_line() {
 
 #[test]
 fn model_that_cannot_be_simulated_is_named() {
-    let m = tmp("model.toml", "[model]\nfamily = \"cascaded-tanks\"\n[parameters]\nk1_sqrt_v_per_s = 0.05\nk2_sqrt_v_per_s = nan\nk3_sqrt_v_per_s = 0.05\nk4_per_s = 0.05\nsubsteps = 4\n");
+    let good = std::fs::read_to_string(testkit::repo().join("models/cascaded-tanks.toml")).unwrap();
+    let text = good.replacen("area_m2 = 1.8e-5 ", "area_m2 = nan ", 1);
+    assert_ne!(text, good, "fixture");
+    let line = text.lines().position(|l| l.starts_with("area_m2 = nan")).unwrap() + 1;
+    let m = tmp("model.toml", &text);
     let mut req = Request::new(
         m,
         testkit::repo().join("data/cascaded-tanks/dataBenchmark.csv"),
@@ -63,7 +67,8 @@ fn model_that_cannot_be_simulated_is_named() {
     );
     req.sample_time_s = Some(4.0);
     let e = diagnose(&req).unwrap_err();
-    assert!(e.to_string().contains("k2_sqrt_v_per_s"), "{e}");
+    let shown = e.to_string();
+    assert!(shown.contains(&format!(":{line}:")) && shown.contains("field `area_m2`"), "{e}");
     let m = tmp("model2.toml", "[model]\nfamily = \"steam-engine\"\n");
     let e = diagnose(&Request::new(
         m,

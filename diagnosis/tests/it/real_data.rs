@@ -72,39 +72,20 @@ fn cascaded_tanks_chosen_on_uest_alone_names_nothing_and_scores_yval_untouched_u
     assert!(json.contains("\"test\"") && json.contains("untouched: never seen"));
 }
 
-/// The tanks family on uEst/yEst with the last 30 % held out, as `diagnose` builds it.
-fn tanks_on_uest_last_30_percent_held_out() -> diagnosis::tanks::Tanks {
-    use diagnosis::model::Experiment;
-    use diagnosis::recording::{parse_mapping, read_csv, ReadOptions};
-    use diagnosis::tanks::{Tanks, TanksNominal, PORTS};
-    let text =
-        std::fs::read_to_string(testkit::repo().join("data/cascaded-tanks/dataBenchmark.csv"))
-            .unwrap();
-    let map = parse_mapping("u=uEst[V],y=yEst[V]").unwrap();
-    let tab = read_csv(
-        &text,
-        "dataBenchmark.csv",
-        &map,
-        &[PORTS[0].1, PORTS[1].1],
-        ReadOptions::default(),
-    )
-    .unwrap();
-    let n = tab.columns[0].len();
-    let t_s: Vec<f64> = (0..n).map(|k| 4.0 * k as f64).collect();
-    let cut = 0.7 * t_s[n - 1];
-    let exp = Experiment {
-        name: "estimation".into(),
-        train: t_s.iter().map(|&t| t < cut).collect(),
-        t_s,
-        u: tab.columns[0].clone(),
-        y: vec![tab.columns[1].clone()],
-        segment_starts: tab.segment_starts,
-    };
-    let model_text =
-        std::fs::read_to_string(testkit::repo().join("models/cascaded-tanks.toml")).unwrap();
-    let model: toml::Value = toml::from_str(&model_text).unwrap();
-    let nominal = TanksNominal::from_model(&model, "cascaded-tanks.toml").unwrap();
-    Tanks::new(nominal, vec![exp])
+/// The Cascaded Tanks' component model on uEst/yEst with the last 30 % held out, as
+/// `diagnose` builds it.
+fn tanks_on_uest_last_30_percent_held_out() -> diagnosis::network::Network {
+    use diagnosis::network::{experiments, load, Network};
+    let mut req = Request::new(
+        testkit::repo().join("models/cascaded-tanks.toml"),
+        testkit::repo().join("data/cascaded-tanks/dataBenchmark.csv"),
+        "u=uEst[V],y=yEst[V]",
+    );
+    req.sample_time_s = Some(4.0);
+    let text = std::fs::read_to_string(&req.model).unwrap();
+    let plant = load(&text, "cascaded-tanks.toml").unwrap();
+    let (exps, mapped, _) = experiments(&req, &plant).unwrap();
+    Network::new(&plant, exps, &mapped, "cascaded-tanks.toml").unwrap()
 }
 
 /// Why the ladder stops at once on the Cascaded Tanks: the first round's candidates, which a

@@ -66,7 +66,7 @@ fn full_and_reduced_crest_agree_on_the_paper_command() {
 #[test]
 fn phase_current_rises_with_the_9_ms_time_constant() {
     let p = nominal();
-    let m = p.motor();
+    let m = p.motor().expect("the flume has a drive");
     let v = 10.0;
     // Rotor at rest on a detent (th = 0): phase A makes no torque there, so it stays at rest.
     let mut s = MotorState::default();
