@@ -115,6 +115,16 @@ pub struct Report {
     pub flagged_s: Vec<Vec<(f64, f64)>>,
 }
 
+/// A fitted value with four decimals, or four significant digits when it is smaller than 1e-3
+/// (a conductance in m^2/s would read 0.0000).
+fn four(x: f64) -> String {
+    if x == 0.0 || x.abs() >= 1e-3 || !x.is_finite() {
+        format!("{x:.4}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
 fn describe(m: &FittedModel, n_base: usize) -> Vec<String> {
     let mut out = Vec::new();
     let mut o = n_base;
@@ -123,8 +133,12 @@ fn describe(m: &FittedModel, n_base: usize) -> Vec<String> {
             .iter()
             .map(|p| {
                 format!(
-                    "{} = {:.4} {} [{:.4}, {:.4}]",
-                    p.name, p.value, p.unit, p.ci95[0], p.ci95[1]
+                    "{} = {} {} [{}, {}]",
+                    p.name,
+                    four(p.value),
+                    p.unit,
+                    four(p.ci95[0]),
+                    four(p.ci95[1])
                 )
             })
             .collect();

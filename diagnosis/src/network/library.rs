@@ -62,23 +62,30 @@ fn level_range_m(rig: &Network) -> (f64, f64, f64) {
 }
 
 /// `plant` with every orifice's reference head (where a head-dependent coefficient has its
-/// nominal value) at the median measured level, so the fitted area keeps its meaning there.
+/// nominal value) at the middle of the measured levels' range, so the fitted coefficient keeps
+/// its meaning at mid level (a median would sit at the floor of a record that empties).
 /// Changes nothing while the exponent is at its null value 0.
 pub(crate) fn with_reference_heads(plant: &Plant, exps: &[Experiment], sensors: &[usize]) -> Plant {
-    let mut med = 0.0f64;
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for (c, &s) in sensors.iter().enumerate() {
-        if let Some(m) = plant.level_of_reading(s, range(exps, c).1) {
-            med = med.max(m);
+        let (a, _, b) = range(exps, c);
+        for h in [plant.level_of_reading(s, a), plant.level_of_reading(s, b)]
+            .into_iter()
+            .flatten()
+        {
+            lo = lo.min(h);
+            hi = hi.max(h);
         }
     }
+    let mid = 0.5 * (lo.max(0.0) + hi);
     let mut p = plant.clone();
-    if med > 0.0 {
+    if mid.is_finite() && mid > 0.0 {
         for e in plant
             .elements()
             .iter()
             .filter(|e| e.class == ElementClass::Orifice)
         {
-            if let Ok(q) = p.with_parameter(&e.name, "reference_head_m", med) {
+            if let Ok(q) = p.with_parameter(&e.name, "reference_head_m", mid) {
                 p = q;
             }
         }
@@ -248,16 +255,20 @@ fn orifice_effects(rig: &Network) -> Vec<Effect> {
         .filter(|(_, e)| e.class == ElementClass::Orifice)
     {
         let area = e.from.map_or(1.0, |v| volumes[v].area_m2);
-        out.push(
-            Effect::new(
-                EffectKind::Leakage,
-                &format!("{} (linear, laminar part of its outflow)", e.name),
-                "state",
-                vec![Param::free("laminar_m2_s", "m^2/s", 0.0, 0.0, 0.1 * area)],
-            )
-            .at_site("orifice")
-            .on(i),
-        );
+        // into a drain or reservoir, an orifice's laminar part is the same flow as its
+        // volume's leak to the floor (both `k h`): offered once, as the leak
+        if e.to.is_some() {
+            out.push(
+                Effect::new(
+                    EffectKind::Leakage,
+                    &format!("{} (linear, laminar part of its outflow)", e.name),
+                    "state",
+                    vec![Param::free("laminar_m2_s", "m^2/s", 0.0, 0.0, 0.1 * area)],
+                )
+                .at_site("orifice")
+                .on(i),
+            );
+        }
         out.push(
             Effect::new(
                 EffectKind::HeadDependentCd,
@@ -348,4 +359,55 @@ fn sensor_effects(rig: &Network) -> Vec<Effect> {
         );
     }
     out
+}
+
+/// The library after recalibration to `baseline` (the flume family's rule for a sensor whose
+/// offset the file marks uncertain): its offset effect is absent when the recalibrated offset
+/// lies inside its bounds (the recalibration already is that effect), one-sided beyond the
+/// bound it sits on when it sits on one (continuing it, [`Effect::extends`]); a sensor whose
+/// offset is not marked keeps the two-sided effect.
+pub(crate) fn at_baseline(rig: &Network, baseline: &[f64]) -> Vec<Effect> {
+    let side = |c: usize| -> Option<(usize, i8)> {
+        let name = &rig.channels.get(c)?.name;
+        let i = rig.marks.iter().position(|m| {
+            &m.component == name && matches!(m.field.as_str(), "offset" | "offset_cm" | "offset_mm")
+        })?;
+        let (v, p) = (baseline.get(i).copied().unwrap_or(f64::NAN), &rig.base[i]);
+        let tol = 1e-6 * (p.hi - p.lo);
+        Some((
+            i,
+            if v >= p.hi - tol {
+                1
+            } else if v <= p.lo + tol {
+                -1
+            } else {
+                0
+            },
+        ))
+    };
+    rig.library
+        .iter()
+        .filter_map(|e| {
+            if e.kind != EffectKind::SensorOffset {
+                return Some(e.clone());
+            }
+            let Some((i, s)) = side(e.at) else {
+                return Some(e.clone());
+            };
+            if s == 0 {
+                return None;
+            }
+            let mut e = e.clone().extending(i);
+            let span = e.params[0].hi;
+            let (lo, hi, beyond) = if s > 0 {
+                (0.0, span, "upper")
+            } else {
+                (-span, 0.0, "lower")
+            };
+            e.params[0].lo = lo;
+            e.params[0].hi = hi;
+            e.place = format!("{}, beyond the model file's {beyond} bound", e.place);
+            Some(e)
+        })
+        .collect()
 }

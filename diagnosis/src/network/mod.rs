@@ -396,6 +396,9 @@ impl Rig for Network {
     fn library(&self) -> Vec<Effect> {
         self.library.clone()
     }
+    fn library_at(&self, baseline: &[f64]) -> Vec<Effect> {
+        library::at_baseline(self, baseline)
+    }
     fn file_fields(&self, theta: &[f64]) -> Vec<(String, f64)> {
         self.marks
             .iter()

@@ -58,7 +58,11 @@ fn model_that_cannot_be_simulated_is_named() {
     let good = std::fs::read_to_string(testkit::repo().join("models/cascaded-tanks.toml")).unwrap();
     let text = good.replacen("area_m2 = 1.8e-5 ", "area_m2 = nan ", 1);
     assert_ne!(text, good, "fixture");
-    let line = text.lines().position(|l| l.starts_with("area_m2 = nan")).unwrap() + 1;
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("area_m2 = nan"))
+        .unwrap()
+        + 1;
     let m = tmp("model.toml", &text);
     let mut req = Request::new(
         m,
@@ -68,7 +72,10 @@ fn model_that_cannot_be_simulated_is_named() {
     req.sample_time_s = Some(4.0);
     let e = diagnose(&req).unwrap_err();
     let shown = e.to_string();
-    assert!(shown.contains(&format!(":{line}:")) && shown.contains("field `area_m2`"), "{e}");
+    assert!(
+        shown.contains(&format!(":{line}:")) && shown.contains("field `area_m2`"),
+        "{e}"
+    );
     let m = tmp("model2.toml", "[model]\nfamily = \"steam-engine\"\n");
     let e = diagnose(&Request::new(
         m,
