@@ -71,6 +71,10 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../models/cascaded-tanks.toml"),
     ),
     (
+        "models/draining-tank.toml",
+        include_str!("../../models/draining-tank.toml"),
+    ),
+    (
         "models/emps-force.toml",
         include_str!("../../models/emps-force.toml"),
     ),

@@ -291,6 +291,35 @@ impl Network {
         }
     }
 
+    /// [`Network::flows`] into `q`, each pump's times `factor`, and the net inflow of every node
+    /// into `net`: the arithmetic of `flows`, `scale_pumps` and `net_inflow` in one pass over
+    /// the elements (the same operations in the same order, so the same bits).
+    #[inline]
+    fn flows_and_net(
+        &self,
+        levels_m: &[f64],
+        travel_m: f64,
+        input: f64,
+        factor: f64,
+        q: &mut [f64],
+        net: &mut [f64],
+    ) {
+        net.iter_mut().for_each(|x| *x = 0.0);
+        for (e, qe) in self.elements.iter().zip(q.iter_mut()) {
+            let mut v = self.flow(e, levels_m, travel_m, input);
+            if factor != 1.0 && e.kind.is_pump() {
+                v *= factor;
+            }
+            *qe = v;
+            if let Some(s) = net.get_mut(e.src) {
+                *s -= v;
+            }
+            if let Some(d) = net.get_mut(e.dst) {
+                *d += v;
+            }
+        }
+    }
+
     /// Multiplies every pump's flow in `q` by `factor` (a pump trip: 0; nominal: 1, a no-op).
     #[inline]
     fn scale_pumps(&self, q: &mut [f64], factor: f64) {
@@ -348,18 +377,13 @@ impl Network {
         let pf = s.pump_flow_factor;
         let u = s.input;
         let [k1, k2, k3, k4] = &mut s.k;
-        self.flows(levels_m, travel0_m, u, k1);
-        self.scale_pumps(k1, pf);
-        self.net_inflow(k1, &mut s.net_m3_s);
-        self.stage(levels_m, 0.5 * h_s, &s.net_m3_s, &mut s.stage_level_m);
-        self.flows(&s.stage_level_m, mid, u, k2);
-        self.scale_pumps(k2, pf);
-        self.net_inflow(k2, &mut s.net_m3_s);
-        self.stage(levels_m, 0.5 * h_s, &s.net_m3_s, &mut s.stage_level_m);
-        self.flows(&s.stage_level_m, mid, u, k3);
-        self.scale_pumps(k3, pf);
-        self.net_inflow(k3, &mut s.net_m3_s);
-        self.stage(levels_m, h_s, &s.net_m3_s, &mut s.stage_level_m);
+        let net = &mut s.net_m3_s;
+        self.flows_and_net(levels_m, travel0_m, u, pf, k1, net);
+        self.stage(levels_m, 0.5 * h_s, net, &mut s.stage_level_m);
+        self.flows_and_net(&s.stage_level_m, mid, u, pf, k2, net);
+        self.stage(levels_m, 0.5 * h_s, net, &mut s.stage_level_m);
+        self.flows_and_net(&s.stage_level_m, mid, u, pf, k3, net);
+        self.stage(levels_m, h_s, net, &mut s.stage_level_m);
         self.flows(&s.stage_level_m, travel1_m, u, k4);
         self.scale_pumps(k4, pf);
         for ((((q, a), b), c), d) in flows_m3_s
@@ -371,8 +395,9 @@ impl Network {
         {
             *q = (a + 2.0 * b + 2.0 * c + d) / 6.0;
         }
-        self.limit(levels_m, reservoirs_m3, flows_m3_s, &mut s.net_m3_s, h_s);
-        self.net_inflow(flows_m3_s, &mut s.net_m3_s);
+        if !self.limit(levels_m, reservoirs_m3, flows_m3_s, &mut s.net_m3_s, h_s) {
+            self.net_inflow(flows_m3_s, &mut s.net_m3_s);
+        }
         let nv = self.volumes.len();
         for ((h, v), n) in levels_m.iter_mut().zip(&self.volumes).zip(&s.net_m3_s) {
             *h = v.advance(*h, h_s * n).max(0.0);
@@ -425,6 +450,9 @@ impl Network {
         }
     }
 
+    /// Scales the outgoing fluxes `q` of every node that would go below zero storage (module
+    /// doc), pass after pass until none would. Returns whether `net` holds the net inflow of
+    /// the final `q` (it does when a pass changed nothing; the caller recomputes it otherwise).
     fn limit(
         &self,
         levels_m: &[f64],
@@ -432,8 +460,11 @@ impl Network {
         q: &mut [f64],
         net: &mut [f64],
         h_s: f64,
-    ) {
+    ) -> bool {
         let nn = self.volumes.len() + self.reservoirs.len();
+        if nn == 0 {
+            return false;
+        }
         for _pass in 0..nn {
             self.net_inflow(q, net);
             let mut any = false;
@@ -462,9 +493,10 @@ impl Network {
                 }
             }
             if !any {
-                break;
+                return true;
             }
         }
+        false
     }
 }
 

@@ -6,7 +6,8 @@ use std::path::PathBuf;
 #[derive(clap::Args, Clone, Debug)]
 /// `tidebench diagnose` (docs/diagnosis.md).
 pub struct DiagnoseArgs {
-    /// Model file (models/padova-flume.toml, models/cascaded-tanks.toml, models/emps-force.toml),
+    /// Model file (models/padova-flume.toml, models/cascaded-tanks.toml, models/draining-tank.toml,
+    /// models/emps-force.toml, or any plant-emulator model file of a rig),
     /// or a shipped one by its embedded name (`embedded:models/padova-flume.toml`).
     #[arg(long)]
     pub model: PathBuf,

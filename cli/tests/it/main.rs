@@ -13,6 +13,7 @@ mod common;
 mod conceal_cli;
 mod concealed_independent;
 mod diagnose_damaged;
+mod diagnose_rigs;
 mod faults_shipped;
 mod hostile_input;
 mod no_data_lost;

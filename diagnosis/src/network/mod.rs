@@ -22,7 +22,7 @@ use plant_emulator::{Health, InputSpec, Plant, Seconds};
 use crate::effects::{self, Effect, EffectKind};
 use crate::error::{DiagnoseError, SimError};
 use crate::localise;
-use crate::model::{ChannelSpec, Experiment, Rig};
+use crate::model::{ChannelSpec, Experiment, Horizon, Rig};
 use crate::param::Param;
 
 /// One `[uncertain]` field the fit moves: the component and field [`Plant::with_parameter`]
@@ -295,20 +295,30 @@ impl Network {
             .collect()
     }
 
-    /// Free run of experiment `e` into `y[c][k]`.
+    /// Free run of experiment `e` into `y[c][k]`, over `horizon`: to [`Horizon::Train`] it
+    /// stops one sample after the last training sample (the reading instant effect reads the
+    /// next sample); the samples after hold no meaningful value.
     fn run(
         &self,
         p: &Plant,
         effects: &[Effect],
         th: &[f64],
-        e: usize,
+        (e, horizon): (usize, Horizon),
         y: &mut [Vec<f64>],
     ) -> Result<(), SimError> {
         let ex = &self.exps[e];
+        let end = match horizon {
+            Horizon::All => ex.len(),
+            Horizon::Train => (ex.train_end() + 1).min(ex.len()),
+        };
         let u = self.input_of(effects, th, e);
         let mut reading = vec![0.0; p.sensors().len()];
         for s in 0..ex.segment_starts.len() {
             let r = ex.segment(s);
+            let r = r.start..r.end.min(end);
+            if r.is_empty() {
+                continue;
+            }
             let levels = self.start_levels(p, th, e, s);
             let mut st = p
                 .state_at_levels(&levels, 0)
@@ -421,6 +431,15 @@ impl Rig for Network {
         th: &[f64],
         out: &mut Vec<Vec<Vec<f64>>>,
     ) -> Result<(), SimError> {
+        self.simulate_to(effects, th, Horizon::All, out)
+    }
+    fn simulate_to(
+        &self,
+        effects: &[Effect],
+        th: &[f64],
+        horizon: Horizon,
+        out: &mut Vec<Vec<Vec<f64>>>,
+    ) -> Result<(), SimError> {
         let want = self.n_base() + effects.iter().map(|e| e.params.len()).sum::<usize>();
         if th.len() != want {
             return Err(SimError::Arity {
@@ -428,6 +447,7 @@ impl Rig for Network {
                 want,
             });
         }
+        SIMS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let p = self.configured(effects, th)?;
         out.resize(self.exps.len(), Vec::new());
         for (e, ex) in self.exps.iter().enumerate() {
@@ -435,7 +455,7 @@ impl Rig for Network {
             for c in out[e].iter_mut() {
                 c.resize(ex.len(), 0.0);
             }
-            self.run(&p, effects, th, e, &mut out[e])?;
+            self.run(&p, effects, th, (e, horizon), &mut out[e])?;
         }
         Ok(())
     }
@@ -586,3 +606,6 @@ pub fn with_test(
     t.train.iter_mut().for_each(|x| *x = false);
     Network::new(plant, vec![est.remove(0), t], &mapped, origin)
 }
+
+/// temporary
+pub static SIMS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
