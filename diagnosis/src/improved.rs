@@ -1,7 +1,8 @@
 //! The improved model file: the input file with every recalibrated `[uncertain]` field set to
 //! its fitted value in place (comments and layout kept, each changed line annotated with the
-//! file's old value and the 95 % interval), so it loads in `tidebench run` as it is; and the
-//! named effects as a commented block, since the emulator's components do not have them yet.
+//! file's old value and the 95 % interval), so it loads in `tidebench run` as it is; the named
+//! effects that are emulator components written in as those (a component model's,
+//! [`Rig::write_effects`]), and the others as a commented block.
 
 use std::fmt::Write as _;
 
@@ -60,9 +61,8 @@ enum Kind {
 
 fn doc_kind(first: &str) -> Kind {
     match first {
-        "volume" | "orifice" | "weir" | "pump" | "probe" | "potentiometer" | "reservoir" => {
-            Kind::Array
-        }
+        "volume" | "orifice" | "weir" | "gate" | "pump" | "leak" | "inflow" | "probe"
+        | "level_sensor" | "potentiometer" | "reservoir" | "drain" => Kind::Array,
         _ => Kind::Table,
     }
 }
@@ -76,6 +76,7 @@ pub fn improved_model(
 ) -> String {
     let fields = rig.file_fields(&last.theta);
     let mut text = model_text.to_string();
+    let mut written = vec![false; last.effects.len()];
     if let Ok(mut doc) = model_text.parse::<toml_edit::DocumentMut>() {
         let base = rig.base_params();
         for (i, (path, v)) in fields.iter().enumerate() {
@@ -93,6 +94,7 @@ pub fn improved_model(
             };
             set(&mut doc, path, *v, &note);
         }
+        written = rig.write_effects(&mut doc, &last.effects, &last.theta);
         text = doc.to_string();
     }
     let _ = writeln!(
@@ -113,7 +115,17 @@ pub fn improved_model(
     }
     let n_base = rig.base_params().len();
     let mut o = n_base;
-    for e in &last.effects {
+    for (e, in_file) in last.effects.iter().zip(written) {
+        if in_file {
+            let _ = writeln!(
+                text,
+                "# named effect, written above as the component it is: {} at {}",
+                e.name(),
+                e.place
+            );
+            o += e.params.len();
+            continue;
+        }
         let kind = serde_json::to_value(e.kind)
             .ok()
             .and_then(|v| v.as_str().map(String::from))

@@ -110,6 +110,19 @@ pub trait Rig: Sync {
         let _ = theta;
         Vec::new()
     }
+    /// Writes each of `effects` (with parameters from `theta`, laid out as base ++ effects)
+    /// into the model file `doc` as the emulator component or field it is, where it is one;
+    /// returns per effect whether it was written (the improved model file comments the rest).
+    /// Default: none is a component.
+    fn write_effects(
+        &self,
+        doc: &mut toml_edit::DocumentMut,
+        effects: &[Effect],
+        theta: &[f64],
+    ) -> Vec<bool> {
+        let _ = (doc, theta);
+        vec![false; effects.len()]
+    }
     /// The family's sensors that the recording does not map (not fitted; said in the report).
     fn unmapped(&self) -> Vec<String> {
         Vec::new()

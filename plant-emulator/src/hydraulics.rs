@@ -193,6 +193,20 @@ impl Scratch {
     }
 }
 
+/// Zero a node-sized slice: a loop for the few nodes a rig has (a `memset` call costs more).
+#[inline(always)]
+fn zero(x: &mut [f64]) {
+    if x.len() <= 4 {
+        for i in 0..x.len().min(4) {
+            if let Some(v) = x.get_mut(i) {
+                *v = 0.0;
+            }
+        }
+    } else {
+        x.fill(0.0);
+    }
+}
+
 /// Level of node `n` (reservoirs and drains have none: 0).
 #[inline]
 fn level_of(levels_m: &[f64], n: usize) -> f64 {
@@ -230,8 +244,9 @@ impl Network {
         (zs + hs) - (zd + hd).max(zs)
     }
 
-    /// Flow of one element, see [`Network::flows`].
-    #[inline]
+    /// Flow of one element, see [`Network::flows`]. Inlined into the stage loops, so the
+    /// square roots of one stage's elements overlap.
+    #[inline(always)]
     pub fn flow(&self, e: &Element, levels_m: &[f64], travel_m: f64, input: f64) -> f64 {
         match &e.kind {
             ElementKind::Orifice {
@@ -304,7 +319,7 @@ impl Network {
         q: &mut [f64],
         net: &mut [f64],
     ) {
-        net.iter_mut().for_each(|x| *x = 0.0);
+        zero(net);
         for (e, qe) in self.elements.iter().zip(q.iter_mut()) {
             let mut v = self.flow(e, levels_m, travel_m, input);
             if factor != 1.0 && e.kind.is_pump() {
@@ -335,7 +350,7 @@ impl Network {
 
     /// Net inflow of every node (m^3/s) for element flows `q`.
     fn net_inflow(&self, q: &[f64], net: &mut [f64]) {
-        net.iter_mut().for_each(|x| *x = 0.0);
+        zero(net);
         for (e, &qe) in self.elements.iter().zip(q) {
             if let Some(s) = net.get_mut(e.src) {
                 *s -= qe;

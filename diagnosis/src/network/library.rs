@@ -65,7 +65,11 @@ fn level_range_m(rig: &Network) -> (f64, f64, f64) {
 /// nominal value) at the middle of the measured levels' range, so the fitted coefficient keeps
 /// its meaning at mid level (a median would sit at the floor of a record that empties).
 /// Changes nothing while the exponent is at its null value 0.
-pub(crate) fn with_reference_heads(plant: &Plant, exps: &[Experiment], sensors: &[usize]) -> Plant {
+pub(crate) fn with_reference_heads(
+    plant: &Plant,
+    exps: &[Experiment],
+    sensors: &[usize],
+) -> (Plant, Option<f64>) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for (c, &s) in sensors.iter().enumerate() {
         let (a, _, b) = range(exps, c);
@@ -79,22 +83,23 @@ pub(crate) fn with_reference_heads(plant: &Plant, exps: &[Experiment], sensors: 
     }
     let mid = 0.5 * (lo.max(0.0) + hi);
     let mut p = plant.clone();
-    if mid.is_finite() && mid > 0.0 {
-        for e in plant
-            .elements()
-            .iter()
-            .filter(|e| e.class == ElementClass::Orifice)
-        {
-            if let Ok(q) = p.with_parameter(&e.name, "reference_head_m", mid) {
-                p = q;
-            }
+    if !(mid.is_finite() && mid > 0.0) {
+        return (p, None);
+    }
+    for e in plant
+        .elements()
+        .iter()
+        .filter(|e| e.class == ElementClass::Orifice)
+    {
+        if let Ok(q) = p.with_parameter(&e.name, "reference_head_m", mid) {
+            p = q;
         }
     }
-    p
+    (p, Some(mid))
 }
 
 /// The downstream volume of volume `v`: the `to` of its first orifice into a volume.
-fn downstream(p: &Plant, v: usize) -> Option<usize> {
+pub(crate) fn downstream(p: &Plant, v: usize) -> Option<usize> {
     p.elements()
         .iter()
         .find(|e| e.class == ElementClass::Orifice && e.from == Some(v))

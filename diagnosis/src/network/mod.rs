@@ -14,6 +14,7 @@
 //! sample the noise-free reading is taken, then the plant steps the sample's interval with the
 //! input held (zero-order hold), `Plant::step_input`.
 
+mod improve;
 pub mod library;
 
 use plant_emulator::topology::VolumeInfo;
@@ -49,6 +50,8 @@ pub struct Network {
     input: Option<InputSpec>,
     library: Vec<Effect>,
     unmapped: Vec<String>,
+    /// Every orifice's reference head for a head-dependent coefficient, m (mid level).
+    reference_head_m: Option<f64>,
 }
 
 /// The unit of an `[uncertain]` field, from its name's suffix (or the sensor's unit for a
@@ -132,6 +135,7 @@ impl Network {
             volumes,
             input: plant.input().cloned(),
             library: Vec::new(),
+            reference_head_m: None,
             unmapped: sensors
                 .iter()
                 .filter(|s| !mapped.contains(&s.name))
@@ -140,7 +144,8 @@ impl Network {
         };
         rig.mark_uncertain(origin)?;
         rig.base.extend(rig.initial_levels());
-        rig.plant = library::with_reference_heads(&rig.plant, &rig.exps, &rig.sensor_of);
+        (rig.plant, rig.reference_head_m) =
+            library::with_reference_heads(&rig.plant, &rig.exps, &rig.sensor_of);
         rig.library = library::effects(&rig);
         Ok(rig)
     }
@@ -408,6 +413,14 @@ impl Rig for Network {
     }
     fn library_at(&self, baseline: &[f64]) -> Vec<Effect> {
         library::at_baseline(self, baseline)
+    }
+    fn write_effects(
+        &self,
+        doc: &mut toml_edit::DocumentMut,
+        effects: &[Effect],
+        theta: &[f64],
+    ) -> Vec<bool> {
+        improve::write_effects(self, doc, effects, theta)
     }
     fn file_fields(&self, theta: &[f64]) -> Vec<(String, f64)> {
         self.marks

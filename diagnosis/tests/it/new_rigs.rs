@@ -70,6 +70,30 @@ fn diagnose_csv(name: &str, csv: &str) -> diagnosis::Report {
     r
 }
 
+/// The improved model file of `r` loads in plant-emulator with the named effect in it as a
+/// component, and a second diagnosis of the same recording against it names nothing.
+fn improved_file_explains_the_recording(
+    name: &str,
+    r: &diagnosis::Report,
+    csv: &str,
+    component: &str,
+) {
+    let text = &r.improved_model_toml;
+    parse_model(text, "improved-model.toml").unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert!(text.contains(component), "{text}");
+    let dir = testkit::tmp(&format!("diag-draining-{name}-again"));
+    let (model, rec) = (dir.join("improved-model.toml"), dir.join("recording.csv"));
+    std::fs::write(&model, text).unwrap();
+    std::fs::write(&rec, csv).unwrap();
+    let again = diagnose(&Request::new(model, rec, "t=t_s[s],level=level_ma[mA]")).unwrap();
+    assert_eq!(
+        again.verdict.kind(),
+        "consistent",
+        "{}",
+        again.terminal_summary()
+    );
+}
+
 fn named(r: &diagnosis::Report) -> Vec<String> {
     r.final_model()
         .effects
