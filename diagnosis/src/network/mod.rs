@@ -460,7 +460,6 @@ impl Rig for Network {
                 want,
             });
         }
-        SIMS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let p = self.configured(effects, th)?;
         out.resize(self.exps.len(), Vec::new());
         for (e, ex) in self.exps.iter().enumerate() {
@@ -619,6 +618,3 @@ pub fn with_test(
     t.train.iter_mut().for_each(|x| *x = false);
     Network::new(plant, vec![est.remove(0), t], &mapped, origin)
 }
-
-/// temporary
-pub static SIMS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);

@@ -137,12 +137,10 @@ fn a_leak_concealed_in_a_draining_tank_is_named_as_a_leak_of_the_tank() {
     let r = diagnose_csv("leak", &with);
     let names = named(&r);
     assert_eq!(r.verdict.kind(), "named", "{:?}", r.verdict);
-    // a linear outflow from the tank to the drain: the tank's leak, or the outlet's laminar
-    // part, which is the same flow here (both drain to the floor at head h)
+    // a linear outflow from the tank to the drain (the outlet's laminar part would be the same
+    // flow here, so the library offers it once, as the tank's leak)
     assert!(
-        names
-            .iter()
-            .any(|n| n.starts_with("leakage at tank") || n.starts_with("leakage at outlet")),
+        names.iter().any(|n| n.starts_with("leakage at tank")),
         "{names:?}"
     );
     assert!(
@@ -150,6 +148,7 @@ fn a_leak_concealed_in_a_draining_tank_is_named_as_a_leak_of_the_tank() {
         "{:?}",
         r.final_model().heldout_rms
     );
+    improved_file_explains_the_recording("leak", &r, &with, "[[leak]]");
 }
 
 #[test]
@@ -172,6 +171,7 @@ fn a_transmitter_zero_beyond_its_calibration_bound_is_named_as_a_sensor_offset()
             .any(|n| n.starts_with("sensor offset at sensor level")),
         "{names:?}"
     );
+    improved_file_explains_the_recording("offset", &r, &with, "offset = 4.29");
 }
 
 #[test]
@@ -195,4 +195,5 @@ fn an_outlet_coefficient_that_grows_with_head_is_named_at_the_outlet() {
             .any(|n| n.starts_with("head-dependent discharge coefficient at outlet")),
         "{names:?}"
     );
+    improved_file_explains_the_recording("head-cd", &r, &with, "head_exponent = 0.1");
 }

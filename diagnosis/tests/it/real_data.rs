@@ -31,13 +31,10 @@ fn emps_request() -> Request {
 #[test]
 fn cascaded_tanks_chosen_on_uest_alone_names_nothing_and_scores_yval_untouched_under_0_80_v() {
     let r = diagnose(&tanks_request()).unwrap();
-    eprintln!(
-        "SIMS {}",
-        diagnosis::network::SIMS.load(std::sync::atomic::Ordering::Relaxed)
-    );
     eprintln!("{}", r.terminal_summary());
-    // the fixed rule admits no rung on the last 30 % of uEst/yEst (the overflow candidates
-    // reach held-out z 1.4-1.6, under 1.645): the final model is the recalibrated baseline,
+    // the fixed rule admits no rung on the last 30 % of uEst/yEst (the lower rim reaches
+    // held-out z 1.47, under 1.645; the upper rim's z 2.08 comes with an interval that reaches
+    // no rim at all): the final model is the recalibrated baseline,
     // and since that is far above the sensor's noise the verdict says the library does not
     // explain it
     assert!(r.ladder.is_empty(), "{:?}", r.verdict);
@@ -246,17 +243,4 @@ fn a_test_recording_without_test_columns_or_with_too_few_rows_is_an_error() {
         matches!(&err, DiagnoseError::NotEnoughData(m) if m.contains("diag-short")),
         "{err}"
     );
-}
-
-#[test]
-fn tmp_sim_speed() {
-    use diagnosis::model::Rig;
-    let rig = tanks_on_uest_last_30_percent_held_out();
-    let th: Vec<f64> = rig.base_params().iter().map(|p| p.value).collect();
-    let mut out = Vec::new();
-    let t0 = std::time::Instant::now();
-    for _ in 0..200 {
-        rig.simulate(&[], &th, &mut out).unwrap();
-    }
-    eprintln!("one simulation: {:?}", t0.elapsed() / 200);
 }
