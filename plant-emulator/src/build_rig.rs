@@ -5,7 +5,7 @@
 
 use toml::Spanned;
 
-use crate::build::{Ctx, Rule};
+use crate::check::{Ctx, Rule};
 use crate::components::{AreaTable, FlowCurve, GateKind, OrificeTerms, RimOverflow};
 use crate::drive::Drive;
 use crate::error::{ModelError, ModelErrorKind as K};
@@ -151,7 +151,7 @@ pub(crate) fn rim(
 /// The `[drive]`, required when a weir or a potentiometer needs it or `[input] unit = "steps"`.
 pub(crate) fn drive(cx: &Ctx<'_>, raw: &RawModel) -> Result<Option<Drive>, ModelError> {
     if let Some(d) = &raw.drive {
-        return crate::build::build_drive(cx, d).map(Some);
+        return crate::build_drive::build_drive(cx, d).map(Some);
     }
     let missing = |at, found: String| {
         ModelError::new(

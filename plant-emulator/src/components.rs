@@ -1,10 +1,63 @@
-//! The components a rig other than the flume needs (issue 15): a volume whose plan area varies
+//! The flow laws and the components' physics: the flume's orifice exchange (eq 4) and weir
+//! (eq 5), and what a rig other than the flume needs (issue 15): a volume whose plan area varies
 //! with level, the Torricelli orifice's optional terms (a laminar part, a discharge coefficient
 //! varying with head), undershot and overshot gates, a pump driven by a voltage through a flow
 //! curve, a linear leak, and the overflow over a volume's rim. Each function states its
-//! equation, units, validity and source; the network (src/hydraulics.rs) calls them.
+//! equation, units, validity and source; the network (src/hydraulics.rs) calls them and
+//! re-exports the flume's laws.
 
-use crate::hydraulics::G_M_S2;
+/// Standard gravity, m/s^2.
+pub const G_M_S2: f64 = 9.80665;
+
+/// Signed exchange flow through an orifice, m^3/s, positive from the `from` to the `to` volume.
+///
+/// Equation: Rampazzo et al. 2019 eq (4), `Qf = Af sqrt(2 g |dh|) sign(dh)`, `dh = h_from - h_to`
+/// (m), `Af` the effective area (m^2). Regularised as a Simscape-style laminar/turbulent
+/// transition: for `|dh| < laminar_head_m` the flow is linear in `dh`,
+/// `Qf = Af sqrt(2 g) dh / sqrt(laminar_head_m)`, which equals the turbulent law at
+/// `|dh| = laminar_head_m` (continuous), so the slope at `dh = 0` is finite and RK4 does not
+/// chatter around level equality. Valid for `laminar_head_m > 0`; a non-positive transition head
+/// falls back to the pure square root.
+#[inline]
+pub fn orifice_flow_m3_s(area_m2: f64, head_m: f64, laminar_head_m: f64) -> f64 {
+    let k = area_m2 * (2.0 * G_M_S2).sqrt();
+    let a = head_m.abs();
+    if a < laminar_head_m {
+        k * head_m / laminar_head_m.sqrt()
+    } else {
+        k * a.sqrt() * head_m.signum()
+    }
+}
+
+/// Overflow of a sharp-crested weir, m^3/s.
+///
+/// Equation: Rampazzo et al. 2019 eq (5), the Poleni form `Qsf = Cq B sqrt(2 g) (h - hp)^(3/2)`
+/// for `h > hp`, zero otherwise; `h` the upstream level (m), `hp` the crest height (m), `B` the
+/// crest width (m), `Cq` the dimensionless discharge coefficient (0.42 is the textbook
+/// Poleni/Rehbock value for a sharp crest with small head over a tall weir). Valid for free
+/// (unsubmerged) overflow with head small against the weir height; monotone non-decreasing in
+/// `h`, with a continuous first derivative at `h = hp`.
+#[inline]
+pub fn weir_flow_m3_s(discharge_coefficient: f64, width_m: f64, level_m: f64, crest_m: f64) -> f64 {
+    let head_m = level_m - crest_m;
+    if head_m > 0.0 {
+        discharge_coefficient * width_m * (2.0 * G_M_S2).sqrt() * head_m * head_m.sqrt()
+    } else {
+        0.0
+    }
+}
+
+/// Crest height that lets a weir pass `flow_m3_s` with the upstream level at `level_m`: eq (5)
+/// inverted, `hp = h - (Q / (Cq B sqrt(2 g)))^(2/3)`.
+pub fn weir_crest_for_flow_m(
+    discharge_coefficient: f64,
+    width_m: f64,
+    level_m: f64,
+    flow_m3_s: f64,
+) -> f64 {
+    let k = discharge_coefficient * width_m * (2.0 * G_M_S2).sqrt();
+    level_m - (flow_m3_s / k).powf(2.0 / 3.0)
+}
 
 /// Plan area against level: points `(level_m, area_m2)` joined linearly, the last area held
 /// above the last point. `volume_m3[i]` is the storage up to `level_m[i]`.

@@ -1,5 +1,6 @@
-//! Hydraulic network: prismatic control volumes, boundary reservoirs and the flow elements that
-//! connect them (orifice/exchange, sharp-crested weir with a moving crest, constant-flow pump),
+//! Hydraulic network: control volumes, boundary reservoirs and drains, and the flow elements that
+//! connect them (orifice/exchange, sharp-crested weir with a moving crest, gates, constant-flow
+//! and voltage-driven pumps, the input's inflow, leaks; their laws in src/components.rs),
 //! integrated with fixed-step RK4 and a positivity-preserving flux limiter.
 //!
 //! Source: Rampazzo et al. 2019, CEP 83:165-175, eqs (2)-(5). Eqs (2) and (3) are the mass balance
@@ -10,59 +11,7 @@
 use crate::components::{
     gate_flow_m3_s, leak_flow_m3_s, AreaTable, FlowCurve, GateKind, OrificeTerms, RimOverflow,
 };
-
-/// Standard gravity, m/s^2.
-pub const G_M_S2: f64 = 9.80665;
-
-/// Signed exchange flow through an orifice, m^3/s, positive from the `from` to the `to` volume.
-///
-/// Equation: Rampazzo et al. 2019 eq (4), `Qf = Af sqrt(2 g |dh|) sign(dh)`, `dh = h_from - h_to`
-/// (m), `Af` the effective area (m^2). Regularised as a Simscape-style laminar/turbulent
-/// transition: for `|dh| < laminar_head_m` the flow is linear in `dh`,
-/// `Qf = Af sqrt(2 g) dh / sqrt(laminar_head_m)`, which equals the turbulent law at
-/// `|dh| = laminar_head_m` (continuous), so the slope at `dh = 0` is finite and RK4 does not
-/// chatter around level equality. Valid for `laminar_head_m > 0`; a non-positive transition head
-/// falls back to the pure square root.
-#[inline]
-pub fn orifice_flow_m3_s(area_m2: f64, head_m: f64, laminar_head_m: f64) -> f64 {
-    let k = area_m2 * (2.0 * G_M_S2).sqrt();
-    let a = head_m.abs();
-    if a < laminar_head_m {
-        k * head_m / laminar_head_m.sqrt()
-    } else {
-        k * a.sqrt() * head_m.signum()
-    }
-}
-
-/// Overflow of a sharp-crested weir, m^3/s.
-///
-/// Equation: Rampazzo et al. 2019 eq (5), the Poleni form `Qsf = Cq B sqrt(2 g) (h - hp)^(3/2)`
-/// for `h > hp`, zero otherwise; `h` the upstream level (m), `hp` the crest height (m), `B` the
-/// crest width (m), `Cq` the dimensionless discharge coefficient (0.42 is the textbook
-/// Poleni/Rehbock value for a sharp crest with small head over a tall weir). Valid for free
-/// (unsubmerged) overflow with head small against the weir height; monotone non-decreasing in
-/// `h`, with a continuous first derivative at `h = hp`.
-#[inline]
-pub fn weir_flow_m3_s(discharge_coefficient: f64, width_m: f64, level_m: f64, crest_m: f64) -> f64 {
-    let head_m = level_m - crest_m;
-    if head_m > 0.0 {
-        discharge_coefficient * width_m * (2.0 * G_M_S2).sqrt() * head_m * head_m.sqrt()
-    } else {
-        0.0
-    }
-}
-
-/// Crest height that lets a weir pass `flow_m3_s` with the upstream level at `level_m`: eq (5)
-/// inverted, `hp = h - (Q / (Cq B sqrt(2 g)))^(2/3)`.
-pub fn weir_crest_for_flow_m(
-    discharge_coefficient: f64,
-    width_m: f64,
-    level_m: f64,
-    flow_m3_s: f64,
-) -> f64 {
-    let k = discharge_coefficient * width_m * (2.0 * G_M_S2).sqrt();
-    level_m - (flow_m3_s / k).powf(2.0 / 3.0)
-}
+pub use crate::components::{orifice_flow_m3_s, weir_crest_for_flow_m, weir_flow_m3_s, G_M_S2};
 
 /// A control volume (level in m above its floor, the floor `floor_m` above the common datum of
 /// drains and reservoirs): prismatic (`area_m2`) or with a plan area that varies with level

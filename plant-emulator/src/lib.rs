@@ -44,7 +44,9 @@
 
 pub mod bounds;
 mod build;
+mod build_drive;
 mod build_rig;
+mod check;
 pub(crate) mod components;
 mod drive;
 mod error;
@@ -62,7 +64,7 @@ pub mod stepper;
 pub mod topology;
 mod uncertain;
 
-pub use build::MAX_MICROSTEPS_PER_STEP;
+pub use build_drive::MAX_MICROSTEPS_PER_STEP;
 pub use drive::{replay_reduced, PulseProfile};
 pub use error::{ModelError, ModelErrorKind, PlantError};
 pub use plant::{

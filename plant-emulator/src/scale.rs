@@ -3,7 +3,7 @@
 //! one setter, so a field is scalable exactly when it is settable, under the rule the model
 //! file holds it to (src/build.rs).
 
-use crate::build::Rule;
+use crate::check::Rule;
 use crate::drive::Drive;
 use crate::error::{ModelError, ModelErrorKind as K};
 use crate::hydraulics::{ElementKind, VolumeP};

@@ -3,7 +3,7 @@
 //! properties ([`properties`]), the pump fault hook ([`pump_hook`]), the Saint-Venant channel
 //! offline ([`saint_venant`]) and in the loop ([`sea_model`]), and the sensors' transport delay
 //! ([`sensor_delay`]), rigs other than the flume from the component library ([`rigs`]) and
-//! their model files' errors ([`rig_errors`]); shared fixtures in [`common`].
+//! their model files' errors ([`rig_errors`]) and properties ([`rig_properties`]); shared fixtures in [`common`].
 //!
 //! The one test target outside this binary is `tests/rapier_drive.rs` (feature `rapier`, its
 //! own `[[test]]` in Cargo.toml), which CI runs by name.
@@ -14,6 +14,7 @@ mod physics;
 mod properties;
 mod pump_hook;
 mod rig_errors;
+mod rig_properties;
 mod rigs;
 mod saint_venant;
 mod sea_model;

@@ -263,3 +263,17 @@ fn the_declared_minimum_rust_covers_every_dependency_and_every_crate_declares_it
         "rust-version {msrv} is below what dependencies need: {needs:#?}"
     );
 }
+
+/// The names of a flow law: a square root of a head, gravity, the weir's 3/2 power.
+const FLOW_LAW: &[&str] = &[".sqrt()", "9.80665", "G_M_S2", "powf(1.5)", "* 1.5"];
+
+#[test]
+fn the_component_model_family_has_no_flow_law_of_its_own() {
+    let repo = testkit::repo();
+    // the instrument finds a flow law where there is one: the emulator's and the flume copy's
+    assert!(!files_naming(&repo.join("plant-emulator/src"), FLOW_LAW).is_empty());
+    assert!(!files_naming(&repo.join("diagnosis/src/flume"), FLOW_LAW).is_empty());
+    // issue 15: a rig described by a model file is simulated by plant-emulator's model
+    let own = files_naming(&repo.join("diagnosis/src/network"), FLOW_LAW);
+    assert!(own.is_empty(), "{own:#?}");
+}
