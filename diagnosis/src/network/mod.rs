@@ -52,6 +52,28 @@ pub struct Network {
     unmapped: Vec<String>,
     /// Every orifice's reference head for a head-dependent coefficient, m (mid level).
     reference_head_m: Option<f64>,
+    /// The plant's outputs before the sensor-side effects, for the last few parameter vectors
+    /// ([`Network::plant_key`]): a fit that moves only a sensor effect's parameters (the
+    /// ladder's screen, a sensor effect's Jacobian columns) simulates the plant once.
+    cache: std::sync::Mutex<Vec<Cached>>,
+}
+
+/// One cached plant simulation: its key, its horizon, its outputs `[e][c][k]`.
+type Cached = (Vec<u64>, Horizon, Vec<Vec<Vec<f64>>>);
+
+/// How many plant simulations the cache keeps.
+const CACHE: usize = 16;
+
+/// Whether an effect acts at a sensor only (the plant's simulation does not depend on it).
+fn sensor_only(e: &Effect) -> bool {
+    matches!(
+        e.kind,
+        EffectKind::SensorSaturation
+            | EffectKind::SensorOffset
+            | EffectKind::SensorLag
+            | EffectKind::SampleTiming
+            | EffectKind::SensorHysteresis
+    )
 }
 
 /// The unit of an `[uncertain]` field, from its name's suffix (or the sensor's unit for a
@@ -136,6 +158,7 @@ impl Network {
             input: plant.input().cloned(),
             library: Vec::new(),
             reference_head_m: None,
+            cache: std::sync::Mutex::new(Vec::with_capacity(CACHE)),
             unmapped: sensors
                 .iter()
                 .filter(|s| !mapped.contains(&s.name))
@@ -251,6 +274,52 @@ impl Network {
         self.base.len()
     }
 
+    /// What the plant's simulation depends on: every base parameter and every effect that is
+    /// not at a sensor (its kind, place and parameters), to the bit.
+    fn plant_key(&self, effects: &[Effect], th: &[f64]) -> Vec<u64> {
+        let nb = self.n_base();
+        let mut key: Vec<u64> = th[..nb].iter().map(|v| v.to_bits()).collect();
+        for (i, e) in effects.iter().enumerate().filter(|(_, e)| !sensor_only(e)) {
+            let o = effects::effect_offset(nb, effects, i);
+            key.push(((e.kind as u64) << 48) ^ ((e.at as u64) << 8) ^ e.site.len() as u64);
+            key.extend(th[o..o + e.params.len()].iter().map(|v| v.to_bits()));
+        }
+        key
+    }
+
+    /// The plant's outputs for `effects` and `th` over `horizon`, before the sensor-side
+    /// effects: from the cache when the same key was simulated over as much, else simulated.
+    fn plant_outputs(
+        &self,
+        effects: &[Effect],
+        th: &[f64],
+        horizon: Horizon,
+    ) -> Result<Vec<Vec<Vec<f64>>>, SimError> {
+        let key = self.plant_key(effects, th);
+        let covers = |h: Horizon| h == Horizon::All || h == horizon;
+        if let Ok(c) = self.cache.lock() {
+            if let Some((_, _, raw)) = c.iter().find(|(k, h, _)| *k == key && covers(*h)) {
+                return Ok(raw.clone());
+            }
+        }
+        let p = self.configured(effects, th)?;
+        let mut out: Vec<Vec<Vec<f64>>> = self
+            .exps
+            .iter()
+            .map(|ex| vec![vec![0.0; ex.len()]; self.channels.len()])
+            .collect();
+        for (e, y) in out.iter_mut().enumerate() {
+            self.run(&p, effects, th, (e, horizon), y)?;
+        }
+        if let Ok(mut c) = self.cache.lock() {
+            if c.len() >= CACHE {
+                c.remove(0);
+            }
+            c.push((key, horizon, out.clone()));
+        }
+        Ok(out)
+    }
+
     /// The plant with the fitted fields set and the state-side effects inserted.
     fn configured(&self, effects: &[Effect], th: &[f64]) -> Result<Plant, SimError> {
         let refused = |e: plant_emulator::ModelError| SimError::Refused(e.to_string());
@@ -355,7 +424,6 @@ impl Network {
                 }
             }
         }
-        self.sensor_effects(effects, th, e, y);
         Ok(())
     }
 
@@ -460,14 +528,9 @@ impl Rig for Network {
                 want,
             });
         }
-        let p = self.configured(effects, th)?;
-        out.resize(self.exps.len(), Vec::new());
-        for (e, ex) in self.exps.iter().enumerate() {
-            out[e].resize(self.channels.len(), Vec::new());
-            for c in out[e].iter_mut() {
-                c.resize(ex.len(), 0.0);
-            }
-            self.run(&p, effects, th, (e, horizon), &mut out[e])?;
+        *out = self.plant_outputs(effects, th, horizon)?;
+        for (e, y) in out.iter_mut().enumerate() {
+            self.sensor_effects(effects, th, e, y);
         }
         Ok(())
     }

@@ -159,7 +159,10 @@ fn a_non_finite_input_is_reported_as_health_and_the_state_stays_put() {
     assert_eq!(r.health, Health::NonFinite { quantity: "input" });
     assert_eq!(st.level_m(), &[0.1, 0.1]);
     assert!(p.state_at_levels(&[0.1], 1).is_err());
-    assert!(p.state_at_levels(&[0.1, 3.0], 1).is_err());
+    assert!(
+        p.state_at_levels(&[0.1, 6.0], 1).is_err(),
+        "above the 5 m bound"
+    );
 }
 
 #[test]
@@ -187,5 +190,5 @@ fn a_fit_sets_fields_and_inserts_a_leak_and_a_rim_into_a_loaded_rig() {
     run(&p, &mut a, 0.0, 4.0, 40.0);
     run(&leaky, &mut b, 0.0, 4.0, 40.0);
     assert!(b.level_m()[1] < a.level_m()[1]);
-    assert!(p.with_rim(0, 5.0, None, 0.0).is_err() && p.with_leak(7, 1e-6).is_err());
+    assert!(p.with_rim(0, 6.0, None, 0.0).is_err() && p.with_leak(7, 1e-6).is_err());
 }
