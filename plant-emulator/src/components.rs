@@ -115,10 +115,7 @@ impl AreaTable {
         if v_m3 <= 0.0 {
             return 0.0;
         }
-        let i = match self.volume_m3.iter().rposition(|&v| v <= v_m3) {
-            Some(i) => i,
-            None => 0,
-        };
+        let i = self.volume_m3.iter().rposition(|&v| v <= v_m3).unwrap_or(0);
         let dv = v_m3 - self.volume_m3[i];
         let (a, s) = (self.area_m2[i], self.slope(i));
         let disc = (a * a + 2.0 * s * dv).max(0.0);

@@ -2,7 +2,7 @@
 //! (a transport delay, a dead band), at every volume (a rim it overflows, a leak), at every
 //! orifice (a laminar part, a head-dependent discharge coefficient) and at every measured
 //! sensor (saturation, offset, offset with hysteresis, lag, the reading instant). The state-side
-//! ones are plant-emulator components inserted into the loaded model ([`insert`]); the port ones
+//! ones are plant-emulator components inserted into the loaded model (`insert`); the port ones
 //! are the sequence transforms of [`crate::effects`]. Every box and starting point comes from the
 //! model (a volume's bound, an orifice's upstream area) or the recording (its levels' range, its
 //! sample time), never from one rig's numbers.

@@ -616,20 +616,18 @@ fn ports(plant: &Plant) -> Vec<(String, &'static [(&'static str, f64)])> {
         .collect()
 }
 
+/// A recording read onto a rig's ports: the experiments, the sensors the estimation mapping
+/// maps (in port order), and what the rows were.
+pub type Mapped = (
+    Vec<Experiment>,
+    Vec<String>,
+    Vec<crate::recording::RowCounts>,
+);
+
 /// The experiments of `request` on `plant`'s ports, the sensors the estimation mapping maps (in
 /// port order), and what the rows were. The input must be mapped when the rig has one, and at
 /// least one sensor.
-pub fn experiments(
-    request: &crate::Request,
-    plant: &Plant,
-) -> Result<
-    (
-        Vec<Experiment>,
-        Vec<String>,
-        Vec<crate::recording::RowCounts>,
-    ),
-    DiagnoseError,
-> {
+pub fn experiments(request: &crate::Request, plant: &Plant) -> Result<Mapped, DiagnoseError> {
     let owned = ports(plant);
     let table: Vec<(&str, &[(&str, f64)])> = owned.iter().map(|(n, u)| (n.as_str(), *u)).collect();
     let mapped = mapped_sensors(&request.columns, &table)?;
