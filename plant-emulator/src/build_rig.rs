@@ -123,6 +123,19 @@ pub(crate) fn rim(
         .as_ref()
         .map(|n| node_ix("overflow_to", n))
         .transpose()?;
+    if let Some(n) = v
+        .overflow_to
+        .as_ref()
+        .filter(|n| n.get_ref() == v.name.get_ref())
+    {
+        return Err(invalid(
+            cx,
+            cx.at(n),
+            "overflow_to",
+            "another node than the volume itself",
+            format!("`{}`", n.get_ref()),
+        ));
+    }
     let default = if to.is_some() { 1.0 } else { 0.0 };
     let fraction = cx.opt(
         "overflow_fraction",

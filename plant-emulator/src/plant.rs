@@ -366,17 +366,19 @@ impl Plant {
     /// into that volume when the volume is the orifice's `to`) and its area in m^2.
     pub fn inlet_orifice_of_sensor(&self, name: &str) -> Option<(usize, f64)> {
         let s = self.sensors.iter().find(|s| s.name == name)?;
-        let crate::sensors::SensorKind::Probe { volume, .. } = s.kind else {
+        let (SensorKind::Probe { volume, .. } | SensorKind::Level { volume, .. }) = s.kind else {
             return None;
         };
         let nv = self.net.volumes.len();
+        // crest travel and rotor position come before the flows when there is a drive
+        let drive_channels = if self.drive.is_some() { 2 } else { 0 };
         self.net
             .elements
             .iter()
             .enumerate()
             .find_map(|(i, e)| match e.kind {
                 ElementKind::Orifice { area_m2, .. } if e.dst == volume => {
-                    Some((nv + 2 + i, area_m2))
+                    Some((nv + drive_channels + i, area_m2))
                 }
                 _ => None,
             })
@@ -483,8 +485,14 @@ impl Plant {
     /// The model's initial state with every volume at `level_m[i]` (m, model order) instead of
     /// its `initial_level_m`: where a fit starts a simulation. Errors when the count differs
     /// from the volumes' or a level is negative, not finite or above its volume's
-    /// `max_level_m`.
+    /// `max_level_m`, and for a plant with the Saint-Venant sea basin, whose cells would not
+    /// follow the levels.
     pub fn state_at_levels(&self, level_m: &[f64], seed: u64) -> Result<PlantState, PlantError> {
+        if self.sea.is_some() {
+            return Err(PlantError::NoEquilibrium {
+                reason: "the Saint-Venant channel starts from its cells, not from volume levels",
+            });
+        }
         if level_m.len() != self.net.volumes.len() {
             return Err(PlantError::NoEquilibrium {
                 reason: "one level per volume is needed",

@@ -85,7 +85,7 @@ impl Plant {
 
     /// The plant with parameter `component.field` set to `value` (in the field's unit, as the
     /// model file writes it): the parameters [`Plant::with_scaled_parameter`] scales, under the
-    /// same rules. A fit moves the `[uncertain]` fields with it (`kind.name.field` there is
+    /// same rules (a non-finite value is refused, as in a model file). A fit moves the `[uncertain]` fields with it (`kind.name.field` there is
     /// `name`, `field` here).
     pub fn with_parameter(
         &self,
@@ -150,7 +150,12 @@ struct Setter<'a> {
 impl Setter<'_> {
     fn apply(&self, x: &mut f64, rule: Rule) -> Result<(), ModelError> {
         let v = self.c.of(*x);
-        if self.c.finite() && !rule.ok(v) {
+        // a non-finite factor is let through on purpose (robustness tests); a value set is not
+        let refused = match self.c {
+            Change::Scale(_) => self.c.finite() && !rule.ok(v),
+            Change::Set(_) => !rule.ok(v),
+        };
+        if refused {
             return Err(ModelError::new(
                 K::InvalidValue,
                 self.c.origin(),

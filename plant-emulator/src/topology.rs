@@ -19,6 +19,8 @@ pub struct VolumeInfo {
     pub max_level_m: f64,
     /// The model file's initial level, m.
     pub initial_level_m: f64,
+    /// Its rim, m above its floor, when the model file gives it one.
+    pub overflow_level_m: Option<f64>,
 }
 
 /// What kind of flow element.
@@ -51,6 +53,11 @@ pub struct ElementInfo {
     pub from: Option<usize>,
     /// Downstream volume.
     pub to: Option<usize>,
+    /// An orifice's laminar part `laminar_m2_s` and head exponent `head_exponent` as the
+    /// model file gives them (0: absent; 0 too for every other element).
+    pub laminar_m2_s: f64,
+    /// See `laminar_m2_s`.
+    pub head_exponent: f64,
 }
 
 impl Plant {
@@ -64,6 +71,7 @@ impl Plant {
                 area_m2: v.area_m2,
                 max_level_m: v.max_level_m,
                 initial_level_m: v.initial_level_m,
+                overflow_level_m: v.overflow.map(|o| o.level_m),
             })
             .collect()
     }
@@ -88,6 +96,14 @@ impl Plant {
                 },
                 from: vol(e.src),
                 to: vol(e.dst),
+                laminar_m2_s: match &e.kind {
+                    ElementKind::Orifice { terms, .. } => terms.laminar_m2_s,
+                    _ => 0.0,
+                },
+                head_exponent: match &e.kind {
+                    ElementKind::Orifice { terms, .. } => terms.head_exponent,
+                    _ => 0.0,
+                },
             })
             .collect()
     }

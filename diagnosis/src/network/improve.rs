@@ -133,7 +133,10 @@ fn offset(rig: &Network, doc: &mut DocumentMut, c: usize, delta: f64, why: &str)
         let Some(t) = named(doc, kind, &name) else {
             continue;
         };
-        let old = t.get(field).and_then(|v| v.as_float()).unwrap_or(0.0);
+        let old = t
+            .get(field)
+            .and_then(|v| v.as_float().or(v.as_integer().map(|i| i as f64)))
+            .unwrap_or(0.0);
         let new = old + delta;
         put(t, field, new.into(), why);
         widen(doc, &format!("{kind}.{name}.{field}"), new);

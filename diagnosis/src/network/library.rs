@@ -86,10 +86,12 @@ pub(crate) fn with_reference_heads(
     if !(mid.is_finite() && mid > 0.0) {
         return (p, None);
     }
+    // only where the exponent is 0: there the reference head changes nothing; an exponent
+    // the file gives keeps the file's reference head
     for e in plant
         .elements()
         .iter()
-        .filter(|e| e.class == ElementClass::Orifice)
+        .filter(|e| e.class == ElementClass::Orifice && e.head_exponent == 0.0)
     {
         if let Ok(q) = p.with_parameter(&e.name, "reference_head_m", mid) {
             p = q;
@@ -229,7 +231,10 @@ fn volume_effects(rig: &Network) -> Vec<Effect> {
             )
             .with_starts(levels.iter().map(|&h| vec![h]).collect()),
         };
-        out.push(eff.on(v));
+        // a rim the file already gives is the file's: inserting one would replace it
+        if info.overflow_level_m.is_none() {
+            out.push(eff.on(v));
+        }
         out.push(
             Effect::new(
                 EffectKind::Leakage,
@@ -261,8 +266,10 @@ fn orifice_effects(rig: &Network) -> Vec<Effect> {
     {
         let area = e.from.map_or(1.0, |v| volumes[v].area_m2);
         // into a drain or reservoir, an orifice's laminar part is the same flow as its
-        // volume's leak to the floor (both `k h`): offered once, as the leak
-        if e.to.is_some() {
+        // volume's leak to the floor (both `k h`): offered once, as the leak. A term the file
+        // already gives is the file's (mark it [uncertain] to recalibrate it): an effect whose
+        // null value is 0 would replace it, so it is not offered there.
+        if e.to.is_some() && e.laminar_m2_s == 0.0 {
             out.push(
                 Effect::new(
                     EffectKind::Leakage,
@@ -274,15 +281,17 @@ fn orifice_effects(rig: &Network) -> Vec<Effect> {
                 .on(i),
             );
         }
-        out.push(
-            Effect::new(
-                EffectKind::HeadDependentCd,
-                &format!("{} (discharge coefficient varying with head)", e.name),
-                "state",
-                vec![Param::free("head_exponent", "-", 0.0, -0.45, 1.0)],
-            )
-            .on(i),
-        );
+        if e.head_exponent == 0.0 {
+            out.push(
+                Effect::new(
+                    EffectKind::HeadDependentCd,
+                    &format!("{} (discharge coefficient varying with head)", e.name),
+                    "state",
+                    vec![Param::free("head_exponent", "-", 0.0, -0.45, 1.0)],
+                )
+                .on(i),
+            );
+        }
     }
     out
 }

@@ -2,8 +2,10 @@
 //! models/draining-tank.toml, diagnosed as its components. Each recording is made by
 //! plant-emulator from a *variant* of the file with an effect concealed in it, emulated at a
 //! twentieth of the file's sub-step (0.025 s against 0.5 s) with the transmitter's own noise and
-//! quantisation (the diagnosis fits the noise-free model at the file's sub-step): the data are
-//! not the fitted simulation's. Each test first checks that its concealed effect moves the
+//! quantisation (the diagnosis fits the noise-free model at the file's sub-step). The equations
+//! are the ones the diagnosis fits, so these cases show consistency across integrator step and
+//! noise, not correctness against an independent rig (that check is the real Cascaded Tanks
+//! record, `real_data`). Each test first checks that its concealed effect moves the
 //! recording by far more than the noise (the instrument), then what the diagnosis says.
 
 use diagnosis::{diagnose, Request};
@@ -196,4 +198,29 @@ fn an_outlet_coefficient_that_grows_with_head_is_named_at_the_outlet() {
         "{names:?}"
     );
     improved_file_explains_the_recording("head-cd", &r, &with, "head_exponent = 0.1");
+}
+
+#[test]
+fn regression_a_term_the_model_file_gives_is_not_offered_as_an_effect_that_would_replace_it() {
+    use diagnosis::model::Rig;
+    let with_term = DRAINING.replacen(
+        "discharge_coefficient = 0.62",
+        "discharge_coefficient = 0.62\nhead_exponent = 0.15\nreference_head_m = 0.2",
+        1,
+    );
+    let csv = record(&truth("", ""), 300, 12);
+    let dir = testkit::tmp("diag-draining-file-term");
+    let (model, rec) = (dir.join("m.toml"), dir.join("recording.csv"));
+    std::fs::write(&model, &with_term).unwrap();
+    std::fs::write(&rec, csv).unwrap();
+    let req = Request::new(model, rec, "t=t_s[s],level=level_ma[mA]");
+    let names = |text: &str| {
+        let plant = diagnosis::network::load(text, "m.toml").unwrap();
+        let (exps, mapped, _) = diagnosis::network::experiments(&req, &plant).unwrap();
+        let rig = diagnosis::network::Network::new(&plant, exps, &mapped, "m.toml").unwrap();
+        rig.library().iter().map(|e| e.name()).collect::<Vec<_>>()
+    };
+    // the instrument: the plain file is offered the head-dependent coefficient
+    assert!(names(DRAINING).contains(&"head-dependent discharge coefficient"));
+    assert!(!names(&with_term).contains(&"head-dependent discharge coefficient"));
 }

@@ -162,3 +162,14 @@ fn a_pump_with_two_flows_names_the_three_forms() {
         "{shown}"
     );
 }
+
+#[test]
+fn a_rim_that_spills_into_its_own_volume_is_refused() {
+    let (shown, _) = refused(
+        DRAINING,
+        "initial_level_m = 0.45 ",
+        "initial_level_m = 0.45\noverflow_level_m = 0.5\noverflow_to = \"tank\" ",
+        K::InvalidValue,
+    );
+    assert!(shown.contains("field `overflow_to`"), "{shown}");
+}

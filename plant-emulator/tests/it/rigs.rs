@@ -192,3 +192,29 @@ fn a_fit_sets_fields_and_inserts_a_leak_and_a_rim_into_a_loaded_rig() {
     assert!(b.level_m()[1] < a.level_m()[1]);
     assert!(p.with_rim(0, 6.0, None, 0.0).is_err() && p.with_leak(7, 1e-6).is_err());
 }
+
+#[test]
+fn regression_the_inlet_orifice_of_a_rig_without_a_drive_indexes_its_flow_not_past_it() {
+    // the truth channels of a rig without a drive have no crest travel or rotor position
+    let p = rig(TANKS);
+    let (i, area) = p
+        .inlet_orifice_of_sensor("y")
+        .expect("the upper outlet feeds the lower tank");
+    assert_eq!(area, 1.8e-5);
+    assert_eq!(p.truth_channels()[i].name, "upper_outlet.flow");
+}
+
+#[test]
+fn regression_a_fit_cannot_set_a_non_finite_value_and_a_channel_model_cannot_start_from_levels() {
+    let p = rig(TANKS);
+    assert!(p
+        .with_parameter("upper_outlet", "area_m2", f64::NAN)
+        .is_err());
+    assert!(
+        p.with_scaled_parameter("upper_outlet", "area_m2", f64::NAN)
+            .is_ok(),
+        "scaling lets it through on purpose"
+    );
+    let sv = parse_model(crate::common::SV, "sv.toml").unwrap();
+    assert!(sv.state_at_levels(&[0.3, 0.3], 1).is_err());
+}
