@@ -18,7 +18,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         env!("CARGO_MANIFEST_DIR"),
         "/../models/padova-flume.toml"
     )))?;
-    let params = RapierDriveParams::from_plant(&p, BACKLASH_MM);
+    let params = RapierDriveParams::from_plant(&p, BACKLASH_MM)?;
     println!("{params:#?}");
     let sinusoid = Sinusoid::new(33.5, 0.75, 480.0, 0.0)?;
     let ebb = M2M4Tide::ebb(33.5, 1.5, 480.0, 0.15)?;

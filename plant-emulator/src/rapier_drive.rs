@@ -45,7 +45,7 @@
 
 use rapier3d_f64::prelude::*;
 
-use crate::drive::{self, Pulses};
+use crate::drive::{self, Drive, Pulses};
 use crate::hydraulics::G_M_S2;
 use crate::{Plant, Steps};
 
@@ -77,15 +77,19 @@ pub struct RapierDriveParams {
 impl RapierDriveParams {
     /// The plant's drive reflected to the crest, with a backlash `backlash_mm` (not in the
     /// paper or the model file; 0.05 mm is chosen here as typical of a trapezoidal nut with a
-    /// worm stage, and is the parameter this cross-check brings).
-    pub fn from_plant(plant: &Plant, backlash_mm: f64) -> RapierDriveParams {
-        let d = &plant.drive;
+    /// worm stage, and is the parameter this cross-check brings). A plant without a weir drive
+    /// (a rig whose input is not in steps) is [`RapierDriveError::NoDrive`].
+    pub fn from_plant(
+        plant: &Plant,
+        backlash_mm: f64,
+    ) -> Result<RapierDriveParams, RapierDriveError> {
+        let d = plant.drive.as_ref().ok_or(RapierDriveError::NoDrive)?;
         let s = &d.spec;
         let m = &d.motor;
         let g_rad_per_m = 2.0 * core::f64::consts::PI * s.worm_ratio / (s.lead_mm * 1e-3);
         let g2 = g_rad_per_m * g_rad_per_m;
         let km = m.torque_constant_n_m_per_a;
-        RapierDriveParams {
+        Ok(RapierDriveParams {
             rotor_mass_kg: s.inertia_kg_m2 * g2,
             carriage_mass_kg: s.moving_mass_kg,
             stiffness_n_per_m: s.nominal_torque_n_m * m.rotor_teeth * g2,
@@ -98,13 +102,16 @@ impl RapierDriveParams {
             backlash_m: backlash_mm * 1e-3,
             travel_limits_m: [s.min_travel_mm * 1e-3, s.max_travel_mm * 1e-3],
             dt_s: s.tick_s,
-        }
+        })
     }
 }
 
 /// Why the multibody drive could not be built or run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RapierDriveError {
+    /// The plant has no weir drive to cross-check.
+    #[error("the plant has no weir drive (its model file has no [drive])")]
+    NoDrive,
     /// A parameter is non-finite or out of range.
     #[error("rapier drive parameter `{0}` must be finite and positive")]
     Parameter(&'static str),
@@ -123,7 +130,7 @@ pub enum RapierDriveError {
 
 /// The multibody drive and its pulse generator.
 pub struct RapierDrive {
-    plant: Plant,
+    drive: Drive,
     params: RapierDriveParams,
     world: PhysicsWorld,
     rotor: RigidBodyHandle,
@@ -169,7 +176,7 @@ impl RapierDrive {
         if !(lo.is_finite() && hi.is_finite() && hi > lo) {
             return Err(RapierDriveError::Parameter("travel_limits_m"));
         }
-        let d = &plant.drive;
+        let d = plant.drive.as_ref().ok_or(RapierDriveError::NoDrive)?;
         let steps = d.clamp_target(steps.0);
         let x0 = steps as f64 / d.steps_per_mm * 1e-3;
         let mut world = PhysicsWorld::new();
@@ -223,7 +230,7 @@ impl RapierDrive {
             b.add_force(-AXIS * p.load_force_n, true);
         }
         Ok(RapierDrive {
-            plant: plant.clone(),
+            drive: d.clone(),
             params: p,
             world,
             rotor,
@@ -257,14 +264,14 @@ impl RapierDrive {
 
     /// Commanded microstep position of the pulse generator, steps.
     pub fn commanded_steps(&self) -> i64 {
-        let tick = self.plant.drive.spec.tick_s;
+        let tick = self.drive.spec.tick_s;
         self.pulses.at(self.pulses.elapsed_s, tick)
     }
 
     /// One tick toward `target` (clamped to the end stops): the lumped drive's pulse generator
     /// advances one tick, the motor's set point moves to its position, rapier takes one step.
     pub fn tick(&mut self, target: Steps) {
-        let d = &self.plant.drive;
+        let d = &self.drive;
         let target = d.clamp_target(target.0);
         let tick = d.spec.tick_s;
         drive::advance(d, &mut self.pulses, None, target, tick, tick);
@@ -290,7 +297,7 @@ impl RapierDrive {
         commands: &[Steps],
         control_dt_s: f64,
     ) -> Result<Vec<f64>, RapierDriveError> {
-        let tick = self.plant.drive.spec.tick_s;
+        let tick = self.drive.spec.tick_s;
         let n = (control_dt_s / tick).round();
         if !(n >= 1.0 && (n * tick - control_dt_s).abs() < 1e-9 * control_dt_s.max(1.0)) {
             return Err(RapierDriveError::Period {

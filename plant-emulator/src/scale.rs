@@ -96,6 +96,51 @@ impl Plant {
         self.changed(component, field, Change::Set(value))
     }
 
+    /// The plant integrated with a finer hydraulic sub-step `max_substep_s` \[s\] (finite,
+    /// positive, at most the model's own): the same rig through another integrator setting, so a
+    /// recording it makes is not the one the model file's own settings would give (a test of a
+    /// fit on data it did not make). Refused when a step of `max_dt_s` would take more than
+    /// [`crate::bounds::MAX_SUBSTEPS_PER_STEP`] sub-steps or a sensor's delay would no longer fit
+    /// its history ([`crate::bounds::max_delay_s`]).
+    pub fn with_max_substep_s(&self, max_substep_s: f64) -> Result<Plant, ModelError> {
+        let bad = |what: &str| {
+            ModelError::new(
+                K::InvalidValue,
+                "with_max_substep_s",
+                None,
+                "solver.max_substep_s",
+                what,
+                format!("{max_substep_s:?}"),
+            )
+        };
+        if !(max_substep_s.is_finite()
+            && max_substep_s > 0.0
+            && max_substep_s <= self.solver.max_substep_s)
+        {
+            return Err(bad(&format!(
+                "a finite sub-step in (0, {}] s (the model's own or finer)",
+                self.solver.max_substep_s
+            )));
+        }
+        let mut p = self.clone();
+        p.solver.max_substep_s = max_substep_s;
+        if !crate::bounds::counts(p.solver.steps(p.tick_s()))
+            .iter()
+            .all(|c| c.ok())
+        {
+            return Err(bad("a sub-step that keeps a step of max_dt_s within bounds::MAX_SUBSTEPS_PER_STEP sub-steps"));
+        }
+        if p.sensors
+            .iter()
+            .any(|s| s.delay_s > crate::bounds::max_delay_s(max_substep_s))
+        {
+            return Err(bad(
+                "a sub-step whose sensor histories still hold every sensor's delay",
+            ));
+        }
+        Ok(p)
+    }
+
     fn changed(&self, component: &str, field: &str, c: Change) -> Result<Plant, ModelError> {
         let mut p = self.clone();
         let setter = Setter {

@@ -32,7 +32,7 @@ fn rapier(p: &Plant, params: RapierDriveParams, hold: Steps, us: &[Steps]) -> Ve
 #[test]
 fn multibody_drive_is_the_lumped_drive_less_half_the_backlash_on_paper_scenarios() {
     let p = nominal();
-    let params = RapierDriveParams::from_plant(&p, BACKLASH_MM);
+    let params = RapierDriveParams::from_plant(&p, BACKLASH_MM).expect("the flume has a drive");
     let sinusoid = Sinusoid::new(33.5, 0.75, 480.0, 0.0).expect("ref");
     let ebb = M2M4Tide::ebb(33.5, 1.5, 480.0, 0.15).expect("ref");
     let flood = M2M4Tide::flood(33.5, 1.5, 480.0, 0.15).expect("ref");
@@ -76,7 +76,7 @@ fn multibody_sinusoid_trajectory_digest_is_pinned() {
     let p = nominal();
     let sinusoid = Sinusoid::new(33.5, 0.75, 480.0, 0.0).expect("ref");
     let (hold, us, _) = closed_loop(&p, &sinusoid, 120.0);
-    let params = RapierDriveParams::from_plant(&p, BACKLASH_MM);
+    let params = RapierDriveParams::from_plant(&p, BACKLASH_MM).expect("the flume has a drive");
     let a = rapier(&p, params, hold, &us);
     let b = rapier(&p, params, hold, &us);
     assert_eq!(
@@ -98,7 +98,12 @@ fn without_backlash_the_multibody_drive_follows_the_lumped_drive_within_a_microm
     let p = nominal();
     let ebb = M2M4Tide::ebb(33.5, 1.5, 480.0, 0.15).expect("ref");
     let (hold, us, reduced) = closed_loop(&p, &ebb, 120.0);
-    let mb = rapier(&p, RapierDriveParams::from_plant(&p, 0.0), hold, &us);
+    let mb = rapier(
+        &p,
+        RapierDriveParams::from_plant(&p, 0.0).expect("the flume has a drive"),
+        hold,
+        &us,
+    );
     let (m, _) = diff(&mb, &reduced);
     assert!(m <= EPS_MM, "{m} mm");
 }
@@ -111,7 +116,7 @@ fn end_stop_holds_the_carriage_against_the_capped_motor() {
     let (_, hold) = p.equilibrium(33.5, 7).expect("eq");
     let x_hold_mm = hold.0 as f64 / p.steps_per_mm();
     let stop_m = (x_hold_mm + 0.5) * 1e-3;
-    let mut params = RapierDriveParams::from_plant(&p, BACKLASH_MM);
+    let mut params = RapierDriveParams::from_plant(&p, BACKLASH_MM).expect("the flume has a drive");
     params.travel_limits_m[1] = stop_m;
     let mut d = RapierDrive::new(&p, params, hold).expect("drive");
     let up = Steps(hold.0 + (2.0 * p.steps_per_mm()) as i64);
@@ -138,7 +143,8 @@ fn end_stop_holds_the_carriage_against_the_capped_motor() {
 fn a_motor_weaker_than_the_load_stalls() {
     let p = nominal();
     let (_, hold) = p.equilibrium(33.5, 7).expect("eq");
-    let nominal_params = RapierDriveParams::from_plant(&p, BACKLASH_MM);
+    let nominal_params =
+        RapierDriveParams::from_plant(&p, BACKLASH_MM).expect("the flume has a drive");
     let params = RapierDriveParams {
         pull_out_force_n: 0.5 * (nominal_params.load_force_n + nominal_params.friction_force_n),
         ..nominal_params
@@ -165,7 +171,7 @@ fn a_motor_weaker_than_the_load_stalls() {
 fn bad_parameters_are_errors_not_panics() {
     let p = nominal();
     let (_, hold) = p.equilibrium(33.5, 7).expect("eq");
-    let ok = RapierDriveParams::from_plant(&p, BACKLASH_MM);
+    let ok = RapierDriveParams::from_plant(&p, BACKLASH_MM).expect("the flume has a drive");
     let bad = [
         RapierDriveParams {
             rotor_mass_kg: f64::NAN,
@@ -197,5 +203,25 @@ fn bad_parameters_are_errors_not_panics() {
     assert!(matches!(
         d.follow(&[hold], 0.00015),
         Err(RapierDriveError::Period { .. })
+    ));
+}
+
+/// Regression (CI of stop 22): the drive became optional (a rig without a `[drive]`), and the
+/// cross-check read `plant.drive` as if it were always there. A driveless rig is an error.
+#[test]
+fn a_rig_without_a_drive_has_no_multibody_drive_and_says_so() {
+    let tank = parse_model(
+        include_str!("../../models/draining-tank.toml"),
+        "draining-tank.toml",
+    )
+    .expect("draining tank");
+    assert_eq!(
+        RapierDriveParams::from_plant(&tank, BACKLASH_MM).unwrap_err(),
+        RapierDriveError::NoDrive
+    );
+    let ok = RapierDriveParams::from_plant(&nominal(), BACKLASH_MM).expect("the flume has one");
+    assert!(matches!(
+        RapierDrive::new(&tank, ok, Steps(0)),
+        Err(RapierDriveError::NoDrive)
     ));
 }
