@@ -43,6 +43,14 @@ pub const FILES: &[(&str, &str)] = &[
         include_str!("../../scenarios/mayport-ebb.toml"),
     ),
     (
+        "scenarios/open-loop/cascaded-tanks-prbs.toml",
+        include_str!("../../scenarios/open-loop/cascaded-tanks-prbs.toml"),
+    ),
+    (
+        "scenarios/open-loop/draining-tank.toml",
+        include_str!("../../scenarios/open-loop/draining-tank.toml"),
+    ),
+    (
         "scenarios/paper-ebb.toml",
         include_str!("../../scenarios/paper-ebb.toml"),
     ),
@@ -130,15 +138,18 @@ pub fn is_embedded(path: &Path) -> bool {
 }
 
 /// The embedded scenario a bare name stands for: `paper-ebb` or `paper-ebb.toml` ->
-/// `embedded:scenarios/paper-ebb.toml`, when there is one.
+/// `embedded:scenarios/paper-ebb.toml`, when there is one; an open-loop one from
+/// `scenarios/open-loop/` (`draining-tank`).
 pub fn scenario_named(name: &str) -> Option<String> {
     let file = if name.ends_with(".toml") {
         name.to_string()
     } else {
         format!("{name}.toml")
     };
-    let full = format!("{PREFIX}scenarios/{file}");
-    get(&full).map(|_| full)
+    ["scenarios", "scenarios/open-loop"]
+        .iter()
+        .map(|dir| format!("{PREFIX}{dir}/{file}"))
+        .find(|full| get(full).is_some())
 }
 
 /// Reads `path`: an embedded file by its name, any other from disk within `cap`.

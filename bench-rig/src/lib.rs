@@ -3,6 +3,8 @@
 //!
 //! Code map:
 //! - [`scenario`]: the scenario file format and its validation (errors with file:line:col).
+//! - [`emulation`]: open-loop runs of any rig a model file describes (no drive needed): an
+//!   input schedule, the recording `tidebench diagnose` reads.
 //! - [`laws`]: controllers and references built from a scenario (enums, static dispatch).
 //! - [`transport`]: the seam between the loop and the two sides (in-process implementations).
 //! - [`run`]: the lockstep loop of one controller.
@@ -30,6 +32,7 @@ pub mod alpha_bound;
 pub mod conceal;
 pub mod design;
 pub mod embedded;
+pub mod emulation;
 pub mod faults;
 pub mod faults_table;
 pub mod foxglove;

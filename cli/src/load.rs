@@ -13,7 +13,18 @@ use std::path::Path;
 /// that scenario, embedded (`tidebench shipped` lists them).
 pub fn scenario(path: Option<&Path>) -> Result<Scenario, CliError> {
     match path {
-        Some(p) => scenario::load(&resolved(p)),
+        Some(p) => {
+            let p = resolved(p);
+            if let Ok(text) = bench_rig::embedded::read_to_string(&p, intake::SCENARIO) {
+                if bench_rig::emulation::file::is_emulation(&text) {
+                    return Err(CliError::Input(format!(
+                        "{}: an open-loop scenario ([emulation]: no controller, nothing to gate); only `tidebench run` takes it",
+                        p.display()
+                    )));
+                }
+            }
+            scenario::load(&p)
+        }
         None => scenario::embedded_default(),
     }
     .map_err(CliError::input)

@@ -791,7 +791,7 @@ fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
 pub const MIN_PERIODS_PER_REFERENCE_PERIOD: f64 = 2.0;
 
 /// The key of a `key = value` line that holds byte `offset`, if the offset is in its value.
-fn key_at(text: &str, offset: usize) -> Option<String> {
+pub(crate) fn key_at(text: &str, offset: usize) -> Option<String> {
     let offset = offset.min(text.len());
     let start = text[..offset].rfind('\n').map(|p| p + 1).unwrap_or(0);
     let line = &text[start..];

@@ -6,6 +6,7 @@ pub mod completions;
 pub mod conceal;
 pub mod design;
 pub mod diagnose;
+pub mod emulate;
 pub mod latency;
 pub mod replay;
 pub mod run;

@@ -14,7 +14,7 @@ pub struct RunArgs {
     scenario: Option<PathBuf>,
     /// Output folder (default: a fresh folder under reports/runs/).
     #[arg(long)]
-    out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Override the scenario's stepper fidelity.
     #[arg(long, value_enum)]
     fidelity: Option<FidelityArg>,
@@ -22,7 +22,7 @@ pub struct RunArgs {
     /// (nothing set to hold); without it a run reports its verdicts and exits 0 (`check`
     /// always gates).
     #[arg(long)]
-    strict: bool,
+    pub(crate) strict: bool,
     /// Also write each recording as Parquet, `recording-<controller>.parquet` beside its CSV:
     /// every column under its CSV name (Float64, Int64/UInt64 for the integer columns, Utf8
     /// for text), the units, scenario and end record (rows, digest) as file metadata.
@@ -35,10 +35,36 @@ pub struct RunArgs {
     hil: HilArgs,
 }
 
-/// Runs the scenario and writes its outputs.
+impl RunArgs {
+    /// The flags set that only a closed-loop run uses (an open-loop scenario refuses them).
+    pub(crate) fn closed_loop_flags(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        if self.fidelity.is_some() {
+            v.push("--fidelity");
+        }
+        if self.parquet {
+            v.push("--parquet");
+        }
+        if self.hil.transport != TransportArg::InProcess {
+            v.push("--transport");
+        }
+        v.extend(self.hil.zenoh_only_set());
+        v
+    }
+
+    /// `--duration-s`.
+    pub(crate) fn duration_s(&self) -> Option<f64> {
+        self.hil.duration_s
+    }
+}
+
+/// Runs the scenario and writes its outputs (an open-loop one: [`super::emulate`]).
 pub fn run(a: &RunArgs) -> Result<Status, CliError> {
     let started = std::time::Instant::now();
     crate::out::set_json(a.json);
+    if let Some(em) = super::emulate::open_loop(a.scenario.as_deref())? {
+        return super::emulate::run(a, em);
+    }
     let hil = &a.hil;
     let ignored = hil.zenoh_only_set();
     if hil.transport == TransportArg::InProcess && !ignored.is_empty() {

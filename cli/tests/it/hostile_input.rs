@@ -483,3 +483,22 @@ fn a_sweep_of_1e12_runs_is_refused_not_allocated() {
     let e = parse_text(&t).unwrap_err().to_string();
     assert!(e.contains("runs") && e.contains("100000"), "{e}");
 }
+
+#[test]
+fn hostile_open_loop_scenario_files_are_refused_or_checked_never_a_panic_or_a_huge_allocation() {
+    // Parsed and checked against their model (the plant built, the schedule against the input's
+    // range); an accepted one is not run: its length is capped at MAX_PERIODS samples as a
+    // closed-loop scenario's is, and each sample's work by the plant's own sub-step bound.
+    let seeds = seed_files("scenarios/open-loop");
+    let path = repo().join("scenarios/open-loop/fuzzed.toml");
+    hammer(
+        "open-loop scenario",
+        seeds.into_iter().map(|s| s.1).collect(),
+        |input| {
+            let text = String::from_utf8_lossy(input);
+            bench_rig::emulation::parse(&text, &path)
+                .ok()
+                .is_some_and(|em| em.plant().is_ok())
+        },
+    );
+}

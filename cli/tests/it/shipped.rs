@@ -14,6 +14,7 @@ fn the_embedded_files_are_the_repositorys_byte_for_byte_and_every_shipped_file_i
     let mut shipped = Vec::new();
     for (dir, ext) in [
         ("scenarios", "toml"),
+        ("scenarios/open-loop", "toml"),
         ("models", "toml"),
         ("data/noaa-tide-gauges", "csv"),
     ] {

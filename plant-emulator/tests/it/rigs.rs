@@ -218,3 +218,27 @@ fn regression_a_fit_cannot_set_a_non_finite_value_and_a_channel_model_cannot_sta
     let sv = parse_model(crate::common::SV, "sv.toml").unwrap();
     assert!(sv.state_at_levels(&[0.3, 0.3], 1).is_err());
 }
+
+#[test]
+fn a_finer_sub_step_moves_the_tank_toward_torricellis_closed_form_and_a_coarser_one_is_refused() {
+    // the closed form of the first test; the file's 0.01 s against 1 s and 0.1 s
+    let coarse = rig(&prismatic_tank("").replace("max_substep_s = 0.01", "max_substep_s = 1.0"));
+    let c = 0.62 * 5e-5 * (2.0 * G).sqrt() / (2.0 * 0.05);
+    let want = (0.4f64.sqrt() - c * 300.0).powi(2);
+    let error = |p: &Plant| {
+        let mut st = p.initial_state(1);
+        run(p, &mut st, 0.0, 1.0, 300.0);
+        (st.level_m()[0] - want).abs()
+    };
+    let fine = coarse.with_max_substep_s(0.1).unwrap();
+    assert!(
+        error(&fine) < error(&coarse),
+        "{} vs {}",
+        error(&fine),
+        error(&coarse)
+    );
+    for bad in [2.0, 0.0, -1.0, f64::NAN, 1e-300] {
+        let e = coarse.with_max_substep_s(bad).unwrap_err().to_string();
+        assert!(e.contains("solver.max_substep_s"), "{bad}: {e}");
+    }
+}
