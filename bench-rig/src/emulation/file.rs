@@ -5,7 +5,7 @@
 
 use super::input::InputSchedule;
 use crate::scenario::locate::{Cx, Seg};
-use crate::scenario::{key_at, line_col, ScenarioError, MAX_PERIODS};
+use crate::scenario::{toml_error, ScenarioError, MAX_PERIODS};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use toml::Spanned;
@@ -85,21 +85,7 @@ pub fn is_emulation(text: &str) -> bool {
 
 /// Parses and checks what needs no model.
 pub fn parse(text: &str, shown: &str) -> Result<EmulationFile, ScenarioError> {
-    let file: EmulationFile = toml::from_str(text).map_err(|e| {
-        let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
-        let mut message = e.message().trim().to_string();
-        if let Some(key) = e.span().and_then(|s| key_at(text, s.start)) {
-            if !message.contains(&format!("`{key}`")) {
-                message = format!("field `{key}`: {message}");
-            }
-        }
-        ScenarioError::Invalid {
-            path: shown.to_string(),
-            line,
-            col,
-            message,
-        }
-    })?;
+    let file: EmulationFile = toml::from_str(text).map_err(|e| toml_error(text, shown, &e))?;
     let cx = Cx { text, shown };
     let h = &file.emulation;
     cx.positive(

@@ -16,7 +16,7 @@ pub mod input;
 
 use crate::recording::column_name;
 use crate::scenario::locate::{Cx, Seg};
-use crate::scenario::{line_col, ScenarioError};
+use crate::scenario::ScenarioError;
 use crate::summary::{model_digest, BenchError};
 use file::EmulationFile;
 use plant_emulator::{Health, Plant, PlantState, Seconds};
@@ -54,19 +54,8 @@ pub fn parse(text: &str, path: &Path) -> Result<Emulation, ScenarioError> {
     let shown = path.display().to_string();
     let file = file::parse(text, &shown)?;
     let base = path.parent().unwrap_or_else(|| Path::new("."));
-    let model_path = base.join(file.emulation.model.get_ref());
-    let model_text = crate::embedded::read_to_string(&model_path, intake::MODEL).map_err(|e| {
-        let (line, col) = line_col(text, file.emulation.model.span().start);
-        ScenarioError::Invalid {
-            path: shown.clone(),
-            line,
-            col,
-            message: format!(
-                "field `model`: expected a readable model file relative to the scenario, found `{}` ({e})",
-                model_path.display()
-            ),
-        }
-    })?;
+    let (model_path, model_text) =
+        crate::scenario::read_model(text, &shown, base, &file.emulation.model)?;
     Ok(Emulation {
         path: path.to_path_buf(),
         model_origin: crate::embedded::shown(&model_path),

@@ -719,19 +719,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
             message: format!("[reference] kind = \"gauge\": {message}"),
         })?;
     }
-    let model_path = base.join(file.scenario.model.get_ref());
-    let model_text = crate::embedded::read_to_string(&model_path, intake::MODEL).map_err(|e| {
-        let (line, col) = line_col(text, file.scenario.model.span().start);
-        ScenarioError::Invalid {
-            path: shown.clone(),
-            line,
-            col,
-            message: format!(
-                "field `model`: expected a readable model file relative to the scenario, found `{}` ({e})",
-                model_path.display()
-            ),
-        }
-    })?;
+    let (model_path, model_text) = read_model(text, &shown, base, &file.scenario.model)?;
     Ok(Scenario {
         path: path.to_path_buf(),
         model_origin: crate::embedded::shown(&model_path),
@@ -741,23 +729,51 @@ pub fn parse(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
     })
 }
 
-fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
-    let shown = path.display().to_string();
-    let file: ScenarioFile = toml::from_str(text).map_err(|e| {
-        let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
-        let mut message = e.message().trim().to_string();
-        if let Some(key) = e.span().and_then(|s| key_at(text, s.start)) {
-            if !message.contains(&format!("`{key}`")) {
-                message = format!("field `{key}`: {message}");
-            }
+/// A TOML or schema error at its line and column, naming the key it stands at when the message
+/// does not (the scenario and open-loop parsers').
+pub(crate) fn toml_error(text: &str, shown: &str, e: &toml::de::Error) -> ScenarioError {
+    let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
+    let mut message = e.message().trim().to_string();
+    if let Some(key) = e.span().and_then(|s| key_at(text, s.start)) {
+        if !message.contains(&format!("`{key}`")) {
+            message = format!("field `{key}`: {message}");
         }
+    }
+    ScenarioError::Invalid {
+        path: shown.to_string(),
+        line,
+        col,
+        message,
+    }
+}
+
+/// The model file a scenario's `model` names (relative to `base`, the scenario's folder, or
+/// among the embedded files): its path and text, or an error at the `model` value.
+pub(crate) fn read_model(
+    text: &str,
+    shown: &str,
+    base: &Path,
+    model: &Spanned<String>,
+) -> Result<(PathBuf, String), ScenarioError> {
+    let model_path = base.join(model.get_ref());
+    let model_text = crate::embedded::read_to_string(&model_path, intake::MODEL).map_err(|e| {
+        let (line, col) = line_col(text, model.span().start);
         ScenarioError::Invalid {
-            path: shown.clone(),
+            path: shown.to_string(),
             line,
             col,
-            message,
+            message: format!(
+                "field `model`: expected a readable model file relative to the scenario, found `{}` ({e})",
+                model_path.display()
+            ),
         }
     })?;
+    Ok((model_path, model_text))
+}
+
+fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
+    let shown = path.display().to_string();
+    let file: ScenarioFile = toml::from_str(text).map_err(|e| toml_error(text, &shown, &e))?;
     let cx = locate::Cx {
         text,
         shown: &shown,
@@ -791,7 +807,7 @@ fn parse_file(text: &str, path: &Path) -> Result<ScenarioFile, ScenarioError> {
 pub const MIN_PERIODS_PER_REFERENCE_PERIOD: f64 = 2.0;
 
 /// The key of a `key = value` line that holds byte `offset`, if the offset is in its value.
-pub(crate) fn key_at(text: &str, offset: usize) -> Option<String> {
+fn key_at(text: &str, offset: usize) -> Option<String> {
     let offset = offset.min(text.len());
     let start = text[..offset].rfind('\n').map(|p| p + 1).unwrap_or(0);
     let line = &text[start..];

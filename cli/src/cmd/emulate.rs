@@ -1,10 +1,21 @@
 //! `tidebench run` on an open-loop scenario (`[emulation]`: a rig without a stepper drive, its
 //! input on a schedule): the recording, summary.json, and the `diagnose` command for it.
 
-use super::run::RunArgs;
 use crate::error::{CliError, Status};
 use bench_rig::emulation::{self, Emulation};
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// What `tidebench run` hands an open-loop run (its own flags, read by `run`).
+pub struct OpenLoopArgs {
+    /// `--out`.
+    pub out: Option<PathBuf>,
+    /// `--strict`.
+    pub strict: bool,
+    /// `--duration-s`.
+    pub duration_s: Option<f64>,
+    /// The closed-loop-only flags that were set (refused here rather than ignored).
+    pub closed_loop_flags: Vec<&'static str>,
+}
 
 /// The open-loop scenario at `path` (a file or a shipped name), when it is one; `None` for a
 /// closed-loop scenario or a file that cannot be read (the closed-loop loader says why).
@@ -24,8 +35,8 @@ pub fn open_loop(path: Option<&Path>) -> Result<Option<Emulation>, CliError> {
 }
 
 /// Runs it; the flags that belong to closed-loop runs are refused rather than ignored.
-pub fn run(a: &RunArgs, mut em: Emulation) -> Result<Status, CliError> {
-    let closed_loop_only = a.closed_loop_flags();
+pub fn run(a: &OpenLoopArgs, mut em: Emulation) -> Result<Status, CliError> {
+    let closed_loop_only = &a.closed_loop_flags;
     if !closed_loop_only.is_empty() {
         return Err(CliError::input(format!(
             "{}: an open-loop scenario ([emulation]) has no controller, so {} do not apply; leave {} out",
@@ -34,7 +45,7 @@ pub fn run(a: &RunArgs, mut em: Emulation) -> Result<Status, CliError> {
             if closed_loop_only.len() == 1 { "it" } else { "them" }
         )));
     }
-    if let Some(d) = a.duration_s() {
+    if let Some(d) = a.duration_s {
         if !(d.is_finite() && d > 0.0 && d >= *em.file.emulation.sample_period_s.get_ref()) {
             return Err(CliError::input(format!(
                 "--duration-s must be at least one sample period ({} s), got {d}",

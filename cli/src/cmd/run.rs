@@ -14,7 +14,7 @@ pub struct RunArgs {
     scenario: Option<PathBuf>,
     /// Output folder (default: a fresh folder under reports/runs/).
     #[arg(long)]
-    pub(crate) out: Option<PathBuf>,
+    out: Option<PathBuf>,
     /// Override the scenario's stepper fidelity.
     #[arg(long, value_enum)]
     fidelity: Option<FidelityArg>,
@@ -22,7 +22,7 @@ pub struct RunArgs {
     /// (nothing set to hold); without it a run reports its verdicts and exits 0 (`check`
     /// always gates).
     #[arg(long)]
-    pub(crate) strict: bool,
+    strict: bool,
     /// Also write each recording as Parquet, `recording-<controller>.parquet` beside its CSV:
     /// every column under its CSV name (Float64, Int64/UInt64 for the integer columns, Utf8
     /// for text), the units, scenario and end record (rows, digest) as file metadata.
@@ -37,7 +37,7 @@ pub struct RunArgs {
 
 impl RunArgs {
     /// The flags set that only a closed-loop run uses (an open-loop scenario refuses them).
-    pub(crate) fn closed_loop_flags(&self) -> Vec<&'static str> {
+    fn closed_loop_flags(&self) -> Vec<&'static str> {
         let mut v = Vec::new();
         if self.fidelity.is_some() {
             v.push("--fidelity");
@@ -52,9 +52,14 @@ impl RunArgs {
         v
     }
 
-    /// `--duration-s`.
-    pub(crate) fn duration_s(&self) -> Option<f64> {
-        self.hil.duration_s
+    /// What an open-loop scenario takes of these flags.
+    fn open_loop(&self) -> super::emulate::OpenLoopArgs {
+        super::emulate::OpenLoopArgs {
+            out: self.out.clone(),
+            strict: self.strict,
+            duration_s: self.hil.duration_s,
+            closed_loop_flags: self.closed_loop_flags(),
+        }
     }
 }
 
@@ -63,7 +68,7 @@ pub fn run(a: &RunArgs) -> Result<Status, CliError> {
     let started = std::time::Instant::now();
     crate::out::set_json(a.json);
     if let Some(em) = super::emulate::open_loop(a.scenario.as_deref())? {
-        return super::emulate::run(a, em);
+        return super::emulate::run(&a.open_loop(), em);
     }
     let hil = &a.hil;
     let ignored = hil.zenoh_only_set();
