@@ -40,13 +40,7 @@ pub struct Emulation {
 
 /// Reads and parses an open-loop scenario (or an embedded one) and its model file.
 pub fn load(path: &Path) -> Result<Emulation, ScenarioError> {
-    let text = crate::embedded::read_to_string(path, intake::SCENARIO).map_err(|source| {
-        ScenarioError::Io {
-            path: path.display().to_string(),
-            source,
-        }
-    })?;
-    parse(&text, path)
+    parse(&crate::scenario::read_text(path)?, path)
 }
 
 /// Parses open-loop scenario text; `path` names it in messages and resolves the model.

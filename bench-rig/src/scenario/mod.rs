@@ -673,13 +673,15 @@ pub const MAX_SWEEP_RUNS: u64 = 100_000;
 /// Reads, parses and validates a scenario file (or an embedded one, `embedded:scenarios/...`:
 /// `crate::embedded`).
 pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-    let text = crate::embedded::read_to_string(path, intake::SCENARIO).map_err(|source| {
-        ScenarioError::Io {
-            path: path.display().to_string(),
-            source,
-        }
-    })?;
-    parse(&text, path)
+    parse(&read_text(path)?, path)
+}
+
+/// The text of a scenario file (or an embedded one), within `intake::SCENARIO`.
+pub(crate) fn read_text(path: &Path) -> Result<String, ScenarioError> {
+    crate::embedded::read_to_string(path, intake::SCENARIO).map_err(|source| ScenarioError::Io {
+        path: path.display().to_string(),
+        source,
+    })
 }
 
 /// Parses and validates scenario text; `path` is used for messages and to resolve the model.
