@@ -28,7 +28,8 @@ pub struct Recalibrated {
     pub name: String,
     /// Unit.
     pub unit: String,
-    /// The model file's value.
+    /// The model file's value; for an initial state (a volume's initial level, the flume's
+    /// start), where the fit started it: the level the recording's first reading gives.
     pub file_value: f64,
     /// Its bounds (the model file's `[uncertain]` entry; the initial states' plausible range).
     pub bounds: [f64; 2],
@@ -534,7 +535,7 @@ impl Report {
         for u in &self.unmapped_sensors {
             let _ = writeln!(s, "  not mapped, not fitted: {u}");
         }
-        let _ = writeln!(s, "  recalibrated (model file -> fitted [95 %]):");
+        let _ = writeln!(s, "  recalibrated (model file, or an initial state's first reading -> fitted [95 %]):");
         for r in &self.recalibrated {
             let bound = if r.on_bound {
                 "  ON ITS BOUND: the data want it beyond the model file's range"
