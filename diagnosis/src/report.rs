@@ -535,7 +535,10 @@ impl Report {
         for u in &self.unmapped_sensors {
             let _ = writeln!(s, "  not mapped, not fitted: {u}");
         }
-        let _ = writeln!(s, "  recalibrated (model file, or an initial state's first reading -> fitted [95 %]):");
+        let _ = writeln!(
+            s,
+            "  recalibrated (model file, or an initial state's first reading -> fitted [95 %]):"
+        );
         for r in &self.recalibrated {
             let bound = if r.on_bound {
                 "  ON ITS BOUND: the data want it beyond the model file's range"

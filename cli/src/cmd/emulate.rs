@@ -46,12 +46,9 @@ pub fn run(a: &OpenLoopArgs, mut em: Emulation) -> Result<Status, CliError> {
         )));
     }
     if let Some(d) = a.duration_s {
-        if !(d.is_finite() && d > 0.0 && d >= *em.file.emulation.sample_period_s.get_ref()) {
-            return Err(CliError::input(format!(
-                "--duration-s must be at least one sample period ({} s), got {d}",
-                em.file.emulation.sample_period_s.get_ref()
-            )));
-        }
+        // the same cap as the file's own duration_s: at most MAX_PERIODS samples
+        let dt = *em.file.emulation.sample_period_s.get_ref();
+        bench_rig::scenario::periods_of_duration(d, dt).map_err(CliError::input)?;
         *em.file.emulation.duration_s.get_mut() = d;
     }
     let out = crate::out::claim(a.out.clone(), &em.file.emulation.name)?;

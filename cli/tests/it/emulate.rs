@@ -159,6 +159,12 @@ fn a_bad_open_loop_scenario_is_refused_at_its_line_and_field_and_writes_nothing(
         let e = refused(tag, text, &[]);
         assert!(e.contains(at) && e.contains(needle), "{tag}: {e}");
     }
+    // a run length on the command line is capped as the file's is (no unbounded run)
+    let e = refused("endless", TANK, &["--duration-s", "1e300"]);
+    assert!(
+        e.contains("--duration-s") && e.contains("at most 100000000"),
+        "{e}"
+    );
     let e = refused("closed-loop-flag", TANK, &["--fidelity", "full"]);
     assert!(e.contains("--fidelity") && e.contains("open-loop"), "{e}");
 }
